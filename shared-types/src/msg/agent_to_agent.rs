@@ -1,0 +1,73 @@
+//! `swarm/bids` and `swarm/flags`: between agents. The only way an agent hears of the others.
+
+use iceoryx2::prelude::ZeroCopySend;
+
+/// Most bids one agent sends in one step.
+pub const MAX_BID_ENTRIES: usize = 32;
+
+/// One bid: the cost of robot `robot` (the sender) for FP `fp` of shape `shape`.
+#[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend)]
+#[repr(C)]
+pub struct BidEntry {
+    pub fp: u16,
+    /// [`crate::shape::ShapeKind::code`].
+    pub shape: u8,
+    pub _pad: u8,
+    /// d_error of eqs. (1)-(3), m (for the FL's FP: distance to the destination).
+    pub cost_m: f32,
+}
+
+/// The bids of one agent in assignment epoch `epoch`, sent at step `step`.
+#[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend)]
+#[repr(C)]
+pub struct Bids {
+    pub step: u64,
+    pub epoch: u32,
+    pub robot: u16,
+    pub count: u16,
+    pub entries: [BidEntry; MAX_BID_ENTRIES],
+}
+
+impl Bids {
+    pub fn entries(&self) -> &[BidEntry] {
+        &self.entries[..(self.count as usize).min(MAX_BID_ENTRIES)]
+    }
+    /// Adds a bid; false if the message is full.
+    pub fn push(&mut self, e: BidEntry) -> bool {
+        if (self.count as usize) < MAX_BID_ENTRIES {
+            self.entries[self.count as usize] = e;
+            self.count += 1;
+            true
+        } else {
+            false
+        }
+    }
+}
+
+/// The sender is the formation leader; `heading_rad` and `speed_mps` are the formation's.
+pub const FLAG_LEADER: u32 = 1 << 0;
+/// The sender sees an obstacle within R_scan (formation scaling).
+pub const FLAG_OBSTACLE_IN_SCAN: u32 = 1 << 1;
+/// The sender sees an obstacle within R_avoid (consider morphing).
+pub const FLAG_OBSTACLE_IN_AVOID: u32 = 1 << 2;
+/// The sender asks for a rebuild from FP `rebuild_from_fp`.
+pub const FLAG_REBUILD: u32 = 1 << 3;
+
+/// Broadcast by every agent every step; also its heartbeat.
+#[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend)]
+#[repr(C)]
+pub struct Flags {
+    pub step: u64,
+    pub robot: u16,
+    pub _pad: u16,
+    pub bits: u32,
+    pub epoch: u32,
+    pub rebuild_from_fp: u32,
+    /// With [`FLAG_LEADER`]: the formation's heading, rad, and speed, m/s.
+    pub heading_rad: f64,
+    pub speed_mps: f64,
+}
+
+const _: () = assert!(core::mem::size_of::<BidEntry>() == 8);
+const _: () = assert!(core::mem::size_of::<Bids>() == 16 + 8 * MAX_BID_ENTRIES);
+const _: () = assert!(core::mem::size_of::<Flags>() == 40);

@@ -1,0 +1,128 @@
+//! The constants of the formation-control algorithm: the paper's Table I (as read in
+//! `paper/READING.md`) and the few the paper leaves to the implementer.
+//!
+//! Every field can be set per scenario under `[params]`; anything not set takes the default.
+
+use crate::units::{deg, mm};
+use serde::{Deserialize, Serialize};
+
+/// Formation-control constants. SI units; the paper's values are converted in [`Default`].
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Params {
+    /// l_cstr(0): starting distance between a robot and each of its local leaders, m (0.36).
+    pub spacing_m: f64,
+    /// K_V: velocity-controller gain, m/s per decade of error, eq. (4) (0.030).
+    pub k_v_mps: f64,
+    /// e0 of our well-defined eq. (4), `K_V log10(1 + |e_forward| / e0)`: the error at which the
+    /// logarithm's slope bends, m (0.01). Not in the paper.
+    pub k_v_e0_m: f64,
+    /// K_omega: angular-velocity-controller gain, 1/s, eq. (7) (1.5).
+    pub k_omega: f64,
+    /// R_dzone: dead-zone radius of the AVC around the FP, m (0.10).
+    pub r_dzone_m: f64,
+    /// R_avoid: avoidance zone, measured from the robot's surface, m (0.10).
+    pub r_avoid_m: f64,
+    /// R_wf: wall-following zone, measured from the robot's surface, m (0.02).
+    pub r_wf_m: f64,
+    /// R_stop: stop zone, measured from the robot's surface, m (0.005).
+    pub r_stop_m: f64,
+    /// K_rise: rise constant of the slow-down, eq. (8), unitless (10).
+    pub k_rise: f64,
+    /// T_morph: no second morph within this time of the last, s (0.5).
+    pub t_morph_s: f64,
+    /// K_morph: a new shape is taken only if the current one costs this factor more (1.5).
+    pub k_morph: f64,
+    /// theta_side: side threshold for wall following and escape, from the centre of the
+    /// forward arc, rad (60 deg).
+    pub theta_side_rad: f64,
+    /// omega_min: multiplier of eq. (12) at the edge of R_avoid, unitless (1.0).
+    pub omega_min: f64,
+    /// omega_max: multiplier of eq. (12) at contact, unitless (2.5).
+    pub omega_max: f64,
+    /// K_scale: per-step factor of formation scaling, eqs. (14)-(15) (0.999).
+    pub k_scale: f64,
+    /// K_scale_min: smallest scale of the constraints, unitless (0.5).
+    pub k_scale_min: f64,
+    /// V_lock: wall-following speed, m/s (0.07).
+    pub v_lock_mps: f64,
+    /// V_trap: below this speed for T_trap a robot is trapped, m/s (0.005). Not in the paper.
+    pub v_trap_mps: f64,
+    /// T_trap: time below V_trap that means trapped, s (1.5).
+    pub t_trap_s: f64,
+    /// T_escape: forced escape time, s (10).
+    pub t_escape_s: f64,
+}
+
+impl Default for Params {
+    fn default() -> Self {
+        Self {
+            spacing_m: mm(360.0),
+            k_v_mps: mm(30.0),
+            k_v_e0_m: mm(10.0),
+            k_omega: 1.5,
+            r_dzone_m: mm(100.0),
+            r_avoid_m: mm(100.0),
+            r_wf_m: mm(20.0),
+            r_stop_m: mm(5.0),
+            k_rise: 10.0,
+            t_morph_s: 0.5,
+            k_morph: 1.5,
+            theta_side_rad: deg(60.0),
+            omega_min: 1.0,
+            omega_max: 2.5,
+            k_scale: 0.999,
+            k_scale_min: 0.5,
+            v_lock_mps: mm(70.0),
+            v_trap_mps: mm(5.0),
+            t_trap_s: 1.5,
+            t_escape_s: 10.0,
+        }
+    }
+}
+
+impl Params {
+    /// Every field with its name, for validation and for listing them in messages.
+    pub fn fields(&self) -> [(&'static str, f64); 20] {
+        [
+            ("spacing_m", self.spacing_m),
+            ("k_v_mps", self.k_v_mps),
+            ("k_v_e0_m", self.k_v_e0_m),
+            ("k_omega", self.k_omega),
+            ("r_dzone_m", self.r_dzone_m),
+            ("r_avoid_m", self.r_avoid_m),
+            ("r_wf_m", self.r_wf_m),
+            ("r_stop_m", self.r_stop_m),
+            ("k_rise", self.k_rise),
+            ("t_morph_s", self.t_morph_s),
+            ("k_morph", self.k_morph),
+            ("theta_side_rad", self.theta_side_rad),
+            ("omega_min", self.omega_min),
+            ("omega_max", self.omega_max),
+            ("k_scale", self.k_scale),
+            ("k_scale_min", self.k_scale_min),
+            ("v_lock_mps", self.v_lock_mps),
+            ("v_trap_mps", self.v_trap_mps),
+            ("t_trap_s", self.t_trap_s),
+            ("t_escape_s", self.t_escape_s),
+        ]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_are_table_one_in_si() {
+        let p = Params::default();
+        assert_eq!(p.spacing_m, 0.36);
+        assert_eq!(p.k_v_mps, 0.03);
+        assert_eq!(p.r_dzone_m, 0.1);
+        assert_eq!(p.r_wf_m, 0.02);
+        assert_eq!(p.r_stop_m, 0.005);
+        assert_eq!(p.v_lock_mps, 0.07);
+        assert!((p.theta_side_rad - core::f64::consts::FRAC_PI_3).abs() < 1e-12);
+        assert_eq!(p.k_scale, 0.999);
+    }
+}

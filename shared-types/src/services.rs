@@ -1,0 +1,179 @@
+//! Service names and the one opener per service, so that every process asks iceoryx2 for the
+//! same limits (it rejects a mismatch). All names live under `swarm/<run-id>/`.
+
+use crate::msg::agent_to_agent::{Bids, Flags};
+use crate::msg::agent_to_launcher::Status;
+use crate::msg::agent_to_world::Cmd;
+use crate::msg::tracker_to_agent::Markers;
+use crate::msg::world_to_agent::Scan;
+use crate::msg::world_to_observers::Truth;
+use core::fmt;
+use iceoryx2::node::{Node, NodeBuilder};
+use iceoryx2::prelude::{ipc, LogLevel, NodeName, ServiceName, ZeroCopySend};
+use iceoryx2::service::port_factory::{event, publish_subscribe};
+
+/// The iceoryx2 service flavour of every process: inter-process, shared memory.
+pub type Svc = ipc::Service;
+pub type PubSub<T> = publish_subscribe::PortFactory<Svc, T, ()>;
+pub type Event = event::PortFactory<Svc>;
+
+/// Observers of `world/truth` beyond the tracker: the launcher and a spare (bench, tools).
+const OBSERVERS: usize = 3;
+/// Processes that are not agents: world-sim, tracker, launcher, a spare.
+const NON_AGENTS: usize = 4;
+/// Steps the launcher may fall behind world-sim before world-sim waits for it.
+pub const TRUTH_BUFFER: usize = 64;
+
+/// What went wrong opening a service or a node.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum OpenError {
+    /// The run id makes an invalid iceoryx2 name.
+    BadName(String),
+    /// iceoryx2 refused to create the node.
+    Node(String),
+    /// iceoryx2 refused to open or create the service.
+    Service { name: String, reason: String },
+}
+
+impl fmt::Display for OpenError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            OpenError::BadName(n) => write!(f, "invalid service or node name `{n}`"),
+            OpenError::Node(r) => write!(f, "cannot create an iceoryx2 node: {r}"),
+            OpenError::Service { name, reason } => write!(f, "cannot open service `{name}`: {reason}"),
+        }
+    }
+}
+
+impl std::error::Error for OpenError {}
+
+/// Keeps iceoryx2 to errors (it warns on stderr when it finds no config file), unless the
+/// user asks for more with `IOX2_LOG_LEVEL`.
+pub fn quiet_iceoryx2() {
+    iceoryx2::prelude::set_log_level_from_env_or(LogLevel::Error);
+}
+
+/// Creates this process's node, named `<run-id>/<role>` so that a run's nodes can be found.
+pub fn create_node(run_id: &str, role: &str) -> Result<Node<Svc>, OpenError> {
+    quiet_iceoryx2();
+    let name = format!("{run_id}/{role}");
+    let node_name = NodeName::new(&name).map_err(|_| OpenError::BadName(name.clone()))?;
+    NodeBuilder::new()
+        .name(&node_name)
+        .create::<Svc>()
+        .map_err(|e| OpenError::Node(format!("{e:?}")))
+}
+
+/// The names and limits of one run's services.
+#[derive(Clone, Debug)]
+pub struct Run {
+    /// The run id; every service is `swarm/<run_id>/...`.
+    pub run_id: String,
+    /// Most agents the run holds (`Scenario::capacity`).
+    pub agents: usize,
+}
+
+impl Run {
+    pub fn new(run_id: impl Into<String>, agents: usize) -> Self {
+        Self { run_id: run_id.into(), agents }
+    }
+
+    /// The full name of a service of this run.
+    pub fn name(&self, suffix: &str) -> String {
+        format!("swarm/{}/{suffix}", self.run_id)
+    }
+
+    fn service_name(&self, suffix: &str) -> Result<ServiceName, OpenError> {
+        let n = self.name(suffix);
+        ServiceName::new(&n).map_err(|_| OpenError::BadName(n))
+    }
+
+    fn max_nodes(&self) -> usize {
+        self.agents + NON_AGENTS
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn pubsub<T: ZeroCopySend + core::fmt::Debug + 'static>(
+        &self,
+        node: &Node<Svc>,
+        suffix: &str,
+        publishers: usize,
+        subscribers: usize,
+        buffer: usize,
+        safe_overflow: bool,
+    ) -> Result<PubSub<T>, OpenError> {
+        let name = self.service_name(suffix)?;
+        node.service_builder(&name)
+            .publish_subscribe::<T>()
+            .max_publishers(publishers)
+            .max_subscribers(subscribers)
+            .max_nodes(self.max_nodes())
+            .subscriber_max_buffer_size(buffer)
+            .subscriber_max_borrowed_samples(2)
+            .history_size(0)
+            .enable_safe_overflow(safe_overflow)
+            .open_or_create()
+            .map_err(|e| OpenError::Service { name: self.name(suffix), reason: format!("{e:?}") })
+    }
+
+    fn event(&self, node: &Node<Svc>, suffix: &str, notifiers: usize, listeners: usize) -> Result<Event, OpenError> {
+        let name = self.service_name(suffix)?;
+        node.service_builder(&name)
+            .event()
+            .max_notifiers(notifiers)
+            .max_listeners(listeners)
+            .max_nodes(self.max_nodes())
+            .open_or_create()
+            .map_err(|e| OpenError::Service { name: self.name(suffix), reason: format!("{e:?}") })
+    }
+
+    /// `world/truth`: every robot's true state each step; world-sim waits rather than drop one.
+    pub fn truth(&self, node: &Node<Svc>) -> Result<PubSub<Truth>, OpenError> {
+        self.pubsub(node, "world/truth", 1, 1 + OBSERVERS, TRUTH_BUFFER, false)
+    }
+
+    /// Event beside `world/truth`: wakes the tracker and the launcher.
+    pub fn truth_event(&self, node: &Node<Svc>) -> Result<Event, OpenError> {
+        self.event(node, "world/truth", 1, 1 + OBSERVERS)
+    }
+
+    /// `robot/<i>/scan`: the laser scan of robot i.
+    pub fn scan(&self, node: &Node<Svc>, robot: usize) -> Result<PubSub<Scan>, OpenError> {
+        self.pubsub(node, &format!("robot/{robot}/scan"), 1, 2, 4, true)
+    }
+
+    /// Event `robot/<i>/wake`: wakes agent i when its scan or the tracker's markers arrive.
+    pub fn wake(&self, node: &Node<Svc>, robot: usize) -> Result<Event, OpenError> {
+        self.event(node, &format!("robot/{robot}/wake"), 3, 1)
+    }
+
+    /// `robot/<i>/cmd`: agent i's velocity command.
+    pub fn cmd(&self, node: &Node<Svc>, robot: usize) -> Result<PubSub<Cmd>, OpenError> {
+        self.pubsub(node, &format!("robot/{robot}/cmd"), 1, 2, 8, true)
+    }
+
+    /// Event `world/cmd`: an agent has sent its command; wakes world-sim.
+    pub fn cmd_event(&self, node: &Node<Svc>) -> Result<Event, OpenError> {
+        self.event(node, "world/cmd", self.agents + 1, 2)
+    }
+
+    /// `tracker/markers`: the camera's detections as delivered at each step.
+    pub fn markers(&self, node: &Node<Svc>) -> Result<PubSub<Markers>, OpenError> {
+        self.pubsub(node, "tracker/markers", 1, self.agents + 1, 4, true)
+    }
+
+    /// `swarm/bids`: FP-assignment bids between agents.
+    pub fn bids(&self, node: &Node<Svc>) -> Result<PubSub<Bids>, OpenError> {
+        self.pubsub(node, "swarm/bids", self.agents, self.agents + 1, 4, true)
+    }
+
+    /// `swarm/flags`: every agent's broadcast flags and heartbeat.
+    pub fn flags(&self, node: &Node<Svc>) -> Result<PubSub<Flags>, OpenError> {
+        self.pubsub(node, "swarm/flags", self.agents, self.agents + 1, 4, true)
+    }
+
+    /// `agent/<i>/status`: telemetry to the launcher.
+    pub fn status(&self, node: &Node<Svc>, robot: usize) -> Result<PubSub<Status>, OpenError> {
+        self.pubsub(node, &format!("agent/{robot}/status"), 1, 2, 4 * TRUTH_BUFFER, true)
+    }
+}
