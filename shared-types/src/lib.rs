@@ -8,10 +8,14 @@
 //! - [`shape`]: formation shapes and the geometry of a formation position (FP);
 //! - [`msg`]: the `#[repr(C)]` payloads, one module per direction of travel;
 //! - [`services`]: service names and the one opener per service.
+//! - [`noise`]: one seeded random stream per noise source.
+//! - [`process`]: what every child process of a run is told on its command line.
 
 pub mod geometry;
 pub mod msg;
+pub mod noise;
 pub mod params;
+pub mod process;
 pub mod scenario;
 pub mod services;
 pub mod shape;

@@ -15,7 +15,7 @@ pub struct Params {
     /// K_V: velocity-controller gain, m/s per decade of error, eq. (4) (0.030).
     pub k_v_mps: f64,
     /// e0 of our well-defined eq. (4), `K_V log10(1 + |e_forward| / e0)`: the error at which the
-    /// logarithm's slope bends, m (0.01). Not in the paper.
+    /// logarithm bends, m (0.001: the paper takes log10 of the error in mm). Not in the paper.
     pub k_v_e0_m: f64,
     /// K_omega: angular-velocity-controller gain, 1/s, eq. (7) (1.5).
     pub k_omega: f64,
@@ -59,7 +59,7 @@ impl Default for Params {
         Self {
             spacing_m: mm(360.0),
             k_v_mps: mm(30.0),
-            k_v_e0_m: mm(10.0),
+            k_v_e0_m: mm(1.0),
             k_omega: 1.5,
             r_dzone_m: mm(100.0),
             r_avoid_m: mm(100.0),

@@ -1,0 +1,11 @@
+//! The swarm launcher: runs scenarios as separate processes over iceoryx2, measures them from
+//! `world/truth` and the agents' status, and writes the reports.
+
+pub mod app;
+pub mod cli;
+pub mod launch;
+pub mod metrics;
+pub mod report;
+pub mod run;
+pub mod summary;
+pub mod svg;

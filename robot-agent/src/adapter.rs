@@ -1,0 +1,148 @@
+//! The robot-agent process: owns the iceoryx2 ports, turns messages into the core's
+//! [`Inputs`], and sends what [`Agent::step`] returns.
+//!
+//! It waits on its `robot/<i>/wake` event (notified by world-sim with each scan and by the
+//! tracker with each frame), never by sleeping. In lockstep the step for scan k uses the
+//! tracker's delivery of step k-1 (step 0: of step 0), which the tracker produces while the
+//! agents work on step k-1, so the tracker stays off the critical path and the inputs of every
+//! step are fixed: the run is deterministic.
+
+use crate::agent::{Agent, Inputs};
+use crate::config::AgentConfig;
+use crate::perception::{marker_pose, ScanView};
+use shared_types::geometry::Pose;
+use shared_types::msg::agent_to_agent::{Bids, Flags};
+use shared_types::msg::agent_to_world::Cmd;
+use shared_types::msg::tracker_to_agent::Markers;
+use shared_types::msg::world_to_agent::Scan;
+use shared_types::msg::READY_STEP;
+use shared_types::process::{termination_requested, ChildArgs};
+use shared_types::scenario::Mode;
+use shared_types::services::{create_node, OpenError, Run};
+use std::collections::VecDeque;
+use std::time::Duration;
+
+/// How long one wait lasts before the agent checks for a stop request again.
+const POLL: Duration = Duration::from_millis(200);
+/// How often the hello is repeated until world-sim starts.
+const STARTUP_POLL: Duration = Duration::from_millis(10);
+/// Tracker deliveries kept, newest last.
+const MARKER_HISTORY: usize = 8;
+/// Steps of bids and flags kept (rounds still to resolve, the newest flags of each robot).
+const BID_HISTORY_STEPS: u64 = 16;
+
+fn port_error(e: &dyn core::fmt::Debug) -> OpenError {
+    OpenError::Service { name: "robot-agent ports".into(), reason: format!("{e:?}") }
+}
+
+/// Runs agent `args.robot` until the run ends or SIGINT/SIGTERM.
+pub fn run(args: &ChildArgs) -> Result<(), OpenError> {
+    let scenario = args.load_scenario("robot-agent");
+    let Some(me) = args.robot.filter(|&r| r < scenario.capacity()) else {
+        eprintln!("robot-agent: --robot must be an index below {}", scenario.capacity());
+        std::process::exit(2);
+    };
+    let run = Run::new(&args.run_id, scenario.capacity());
+    let node = create_node(&args.run_id, &format!("agent-{me}"))?;
+    let scan_sub = run.scan(&node, me)?.subscriber_builder().create().map_err(|e| port_error(&e))?;
+    let wake = run.wake(&node, me)?.listener_builder().create().map_err(|e| port_error(&e))?;
+    let cmd_pub = run.cmd(&node, me)?.publisher_builder().create().map_err(|e| port_error(&e))?;
+    let cmd_event = run.cmd_event(&node)?.notifier_builder().create().map_err(|e| port_error(&e))?;
+    let markers_sub = run.markers(&node)?.subscriber_builder().create().map_err(|e| port_error(&e))?;
+    let bids_service = run.bids(&node)?;
+    let bids_pub = bids_service.publisher_builder().create().map_err(|e| port_error(&e))?;
+    let bids_sub = bids_service.subscriber_builder().create().map_err(|e| port_error(&e))?;
+    let flags_service = run.flags(&node)?;
+    let flags_pub = flags_service.publisher_builder().create().map_err(|e| port_error(&e))?;
+    let flags_sub = flags_service.subscriber_builder().create().map_err(|e| port_error(&e))?;
+    let status_pub = run.status(&node, me)?.publisher_builder().create().map_err(|e| port_error(&e))?;
+
+    // Hello: world-sim starts stepping once every agent has said it is listening. Said again
+    // until the first scan comes, since world-sim may not have been connected to hear it.
+    let hello = Cmd { step: READY_STEP, robot: me as u32, ..Cmd::default() };
+
+    let lockstep = scenario.mode == Mode::Lockstep;
+    let mut agent = Agent::new(AgentConfig::from_scenario(&scenario, me));
+    let mut markers: VecDeque<Box<Markers>> = VecDeque::with_capacity(MARKER_HISTORY + 1);
+    let mut scan: Option<Box<Scan>> = None;
+    let mut bids: Vec<Bids> = Vec::new();
+    let mut flags: Vec<Flags> = Vec::new();
+    let mut marker_poses: Vec<Option<Pose>> = Vec::new();
+    let mut last_step: Option<u64> = None;
+
+    loop {
+        if termination_requested() {
+            return Ok(());
+        }
+        if last_step.is_none() && scan.is_none() {
+            cmd_pub.send_copy(hello).map_err(|e| port_error(&e))?;
+            cmd_event.notify().map_err(|e| port_error(&e))?;
+        }
+        let wait = if last_step.is_none() { STARTUP_POLL } else { POLL };
+        if wake.timed_wait(|_| {}, wait).is_err() {
+            return Ok(());
+        }
+        while let Ok(Some(m)) = markers_sub.receive() {
+            if markers.len() == MARKER_HISTORY {
+                markers.pop_front();
+            }
+            markers.push_back(Box::new(*m));
+        }
+        while let Ok(Some(s)) = scan_sub.receive() {
+            if s.end != 0 {
+                return Ok(());
+            }
+            if last_step.is_none_or(|l| s.step > l) {
+                scan = Some(Box::new(*s));
+            }
+        }
+        while let Ok(Some(b)) = bids_sub.receive() {
+            bids.push(*b);
+        }
+        while let Ok(Some(f)) = flags_sub.receive() {
+            flags.push(*f);
+        }
+        let Some(s) = scan.as_deref() else { continue };
+        let k = s.step;
+        // The tracker's delivery this step uses: exactly step k-1 in lockstep, else the newest.
+        let frame = if lockstep {
+            let want = k.saturating_sub(1);
+            match markers.iter().rev().find(|m| m.step == want) {
+                Some(m) => Some(m.as_ref()),
+                None if markers.back().is_some_and(|m| m.step > want) => None,
+                None => continue, // not delivered yet: wait for the tracker's wake-up
+            }
+        } else {
+            markers.iter().rev().find(|m| m.step <= k).map(|m| m.as_ref())
+        };
+        marker_poses.clear();
+        if let Some(f) = frame {
+            let n = (f.count as usize).min(f.markers.len());
+            marker_poses.extend(f.markers[..n].iter().map(|m| marker_pose(m.x_m, m.y_m, m.yaw_rad, m.valid != 0)));
+        }
+        // Lockstep: only what was sent before this step began; never a faster agent's step k.
+        flags.retain(|f| f.step + BID_HISTORY_STEPS >= k);
+        let heard_flags: Vec<Flags> = flags.iter().copied().filter(|f| f.step < k).collect();
+        bids.retain(|b| b.step + BID_HISTORY_STEPS >= k);
+        let heard_bids: Vec<Bids> = bids.iter().copied().filter(|b| b.step < k).collect();
+        let inputs = Inputs {
+            step: k,
+            t_s: s.t_s,
+            scan: ScanView { angle_min_rad: s.angle_min_rad as f64, angle_increment_rad: s.angle_increment_rad as f64, ranges_m: s.ranges() },
+            markers: &marker_poses,
+            bids: &heard_bids,
+            flags: &heard_flags,
+        };
+        let out = agent.step(&inputs);
+        if let Some(b) = out.bids {
+            let _ = bids_pub.send_copy(b);
+        }
+        let _ = flags_pub.send_copy(out.flags);
+        let _ = status_pub.send_copy(out.status);
+        let cmd = Cmd { step: k, robot: me as u32, _pad: 0, v_mps: out.v_mps, omega_radps: out.omega_radps };
+        let _ = cmd_pub.send_copy(cmd);
+        let _ = cmd_event.notify();
+        last_step = Some(k);
+        scan = None;
+    }
+}

@@ -1,0 +1,70 @@
+//! What an agent knows before the run starts: its own robot, the parameters, the mission.
+
+use glam::DVec2;
+use shared_types::params::Params;
+use shared_types::scenario::{Mode, Scenario};
+use shared_types::shape::ShapeKind;
+
+/// The agent's fixed configuration, taken from the scenario.
+#[derive(Clone, Debug)]
+pub struct AgentConfig {
+    /// This robot's index (its marker id).
+    pub robot: usize,
+    pub params: Params,
+    /// Control period, s.
+    pub dt_s: f64,
+    /// Robot body radius, m.
+    pub radius_m: f64,
+    /// Wheel base, m, and fastest wheel speed, m/s: the limits of a command.
+    pub wheel_base_m: f64,
+    pub max_wheel_speed_mps: f64,
+    /// R_scan: how far the robot senses others and obstacles, m.
+    pub r_scan_m: f64,
+    /// The formation's destination and the FL's waypoints, m.
+    pub destination: DVec2,
+    pub waypoints: Vec<DVec2>,
+    /// The starting shape and the formation's cruise speed, m/s.
+    pub shape: ShapeKind,
+    pub speed_mps: f64,
+    /// Steps between sending a round's bids and resolving it: 1 in lockstep (every bid of a
+    /// step is delivered before the next), a few in realtime to let late ones arrive.
+    pub round_lag_steps: u64,
+}
+
+impl AgentConfig {
+    pub fn from_scenario(s: &Scenario, robot: usize) -> Self {
+        Self {
+            robot,
+            params: s.params.clone(),
+            dt_s: s.dt_s,
+            radius_m: s.robot.radius_m(),
+            wheel_base_m: s.robot.wheel_base_m,
+            max_wheel_speed_mps: s.robot.max_wheel_speed_mps,
+            r_scan_m: s.laser.range_max_m,
+            destination: s.destination(),
+            waypoints: s.waypoints(),
+            shape: s.formation.shape,
+            speed_mps: s.formation.speed_mps,
+            round_lag_steps: match s.mode {
+                Mode::Lockstep => 1,
+                Mode::Realtime => 3,
+            },
+        }
+    }
+
+    /// Fastest turn in place, rad/s.
+    pub fn max_omega_radps(&self) -> f64 {
+        2.0 * self.max_wheel_speed_mps / self.wheel_base_m
+    }
+
+    /// Clamps a command into the wheel limits (keeping the curve) and to finite values.
+    pub fn limit(&self, v_mps: f64, omega_radps: f64) -> (f64, f64) {
+        if !v_mps.is_finite() || !omega_radps.is_finite() {
+            return (0.0, 0.0);
+        }
+        let half = omega_radps * self.wheel_base_m / 2.0;
+        let fastest = (v_mps - half).abs().max((v_mps + half).abs());
+        let k = if fastest > self.max_wheel_speed_mps { self.max_wheel_speed_mps / fastest } else { 1.0 };
+        (v_mps * k, omega_radps * k)
+    }
+}

@@ -1,0 +1,37 @@
+//! What every child process of a run (world-sim, tracker-emulator, robot-agent) is told on its
+//! command line by the launcher, and the few things each of them does the same way.
+
+use crate::scenario::{self, Scenario};
+use clap::Parser;
+use std::path::PathBuf;
+
+/// The command line of a child process. The launcher writes the resolved scenario (every
+/// default and override applied) to a file and passes its path, so all processes agree.
+#[derive(Parser, Debug, Clone)]
+pub struct ChildArgs {
+    /// Run id: every service of the run is named `swarm/<run-id>/...`.
+    #[arg(long)]
+    pub run_id: String,
+    /// The resolved scenario file.
+    #[arg(long)]
+    pub scenario: PathBuf,
+    /// Robot index (robot-agent only).
+    #[arg(long)]
+    pub robot: Option<usize>,
+}
+
+impl ChildArgs {
+    /// Reads the scenario; a bad one ends the process with status 2 and one line on stderr.
+    pub fn load_scenario(&self, who: &str) -> Scenario {
+        scenario::load(&self.scenario, &[]).unwrap_or_else(|e| {
+            eprintln!("{who}: {e}");
+            std::process::exit(2)
+        })
+    }
+}
+
+/// True once SIGINT or SIGTERM has arrived (iceoryx2's node catches them, so the process
+/// ends by returning from its loop rather than dying with its resources held).
+pub fn termination_requested() -> bool {
+    iceoryx2_bb_posix::signal::SignalHandler::termination_requested()
+}

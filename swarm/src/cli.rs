@@ -1,0 +1,92 @@
+//! The command line of `swarm` (the contract of DESIGN.md).
+
+use clap::{Parser, Subcommand};
+use std::path::PathBuf;
+
+#[derive(Parser, Debug)]
+#[command(name = "swarm", version, about = "Leader-follower formations of robot-agent processes over iceoryx2: run, check.")]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+pub enum Command {
+    /// Run a scenario (default: the built-in funnel) and write report.json and trajectory.svg.
+    Run(RunArgs),
+    /// Check a scenario file and print what it describes.
+    Check {
+        /// The scenario file (TOML).
+        scenario: PathBuf,
+        /// Override a key, e.g. --set formation.speed_mps=0.09.
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
+    },
+}
+
+#[derive(clap::Args, Debug)]
+pub struct RunArgs {
+    /// The scenario file (TOML); the built-in funnel if none.
+    pub scenario: Option<PathBuf>,
+    /// Output directory (default: swarm-out/<name>-<seed>/).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Master seed (overrides the scenario's).
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Override a scenario key, e.g. --set formation.shape=line (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
+    /// Kill robot ROBOT's agent process (SIGKILL) at simulated time SECONDS (repeatable).
+    #[arg(long, value_name = "ROBOT@SECONDS")]
+    pub kill: Vec<String>,
+    /// Add a robot at pose X,Y,YAW at simulated time SECONDS (repeatable).
+    #[arg(long, value_name = "X,Y,YAW@SECONDS")]
+    pub spawn: Vec<String>,
+    /// No progress bar.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+/// `ROBOT@SECONDS` as (robot, seconds).
+pub fn parse_kill(s: &str) -> Result<(usize, f64), String> {
+    let (r, t) = s.split_once('@').ok_or_else(|| format!("--kill `{s}`: expected ROBOT@SECONDS, e.g. 2@20"))?;
+    let robot = r.trim().parse().map_err(|_| format!("--kill `{s}`: `{r}` is not a robot index"))?;
+    Ok((robot, parse_time(s, "--kill", t)?))
+}
+
+/// `X,Y,YAW@SECONDS` as ([x, y, yaw], seconds).
+pub fn parse_spawn(s: &str) -> Result<([f64; 3], f64), String> {
+    let (p, t) = s.split_once('@').ok_or_else(|| format!("--spawn `{s}`: expected X,Y,YAW@SECONDS, e.g. -1.0,0.5,0.0@20"))?;
+    let v: Vec<f64> = p.split(',').map(|x| x.trim().parse::<f64>()).collect::<Result<_, _>>().map_err(|_| format!("--spawn `{s}`: `{p}` is not three numbers X,Y,YAW"))?;
+    let pose: [f64; 3] = v.try_into().map_err(|_| format!("--spawn `{s}`: expected three numbers X,Y,YAW"))?;
+    if pose.iter().any(|c| !c.is_finite()) {
+        return Err(format!("--spawn `{s}`: the pose must be finite"));
+    }
+    Ok((pose, parse_time(s, "--spawn", t)?))
+}
+
+fn parse_time(s: &str, flag: &str, t: &str) -> Result<f64, String> {
+    match t.trim().parse::<f64>() {
+        Ok(v) if v.is_finite() && v >= 0.0 => Ok(v),
+        _ => Err(format!("{flag} `{s}`: `{t}` is not a time in seconds (a number >= 0)")),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn kill_and_spawn_forms() {
+        assert_eq!(parse_kill("2@20"), Ok((2, 20.0)));
+        assert_eq!(parse_kill("0@1.5"), Ok((0, 1.5)));
+        assert!(parse_kill("2").is_err());
+        assert!(parse_kill("x@1").is_err());
+        assert!(parse_kill("1@-3").is_err());
+        assert!(parse_kill("1@nan").is_err());
+        assert_eq!(parse_spawn("-1,0.5,0@20"), Ok(([-1.0, 0.5, 0.0], 20.0)));
+        assert!(parse_spawn("1,2@3").is_err());
+        assert!(parse_spawn("1,2,inf@3").is_err());
+    }
+}

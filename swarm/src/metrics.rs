@@ -1,0 +1,260 @@
+//! What the launcher measures, from `world/truth` and the agents' status only. Pure: steps
+//! come in as arguments, in order.
+
+use glam::DVec2;
+use serde_json::{json, Map, Value};
+use shared_types::geometry::Obstacles;
+use shared_types::msg::agent_to_launcher::{Status, NONE};
+use shared_types::msg::world_to_observers::{RobotTruth, CONTACT_OBSTACLE, CONTACT_ROBOT, SLOT_ACTIVE, SLOT_EMPTY};
+use shared_types::scenario::Scenario;
+use shared_types::shape::{fp_from_lls, ShapeKind};
+
+/// A follower within this of its FP is in place, m (the contract's 0.05 m).
+pub const IN_PLACE_M: f64 = 0.05;
+/// The FL within this of the destination has reached it, m.
+pub const ARRIVED_M: f64 = 0.05;
+/// The formation has settled when it has been in place this long after the FL arrived, s.
+const SETTLE_S: f64 = 1.0;
+/// The run ends this long after the FL arrived even if the formation never settles, s.
+const SETTLE_LIMIT_S: f64 = 20.0;
+/// Positions are kept for the trajectory every this many steps.
+const TRACE_EVERY: u64 = 5;
+
+/// One event of the report.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Event {
+    pub t_s: f64,
+    pub kind: &'static str,
+    /// What it concerns (robot, fp, ...).
+    pub detail: Map<String, Value>,
+}
+
+fn event(t_s: f64, kind: &'static str, detail: Value) -> Event {
+    let detail = match detail {
+        Value::Object(m) => m,
+        _ => Map::new(),
+    };
+    Event { t_s, kind, detail }
+}
+
+/// Running measurements of one run.
+#[derive(Clone, Debug)]
+pub struct Metrics {
+    dt_s: f64,
+    radius_m: f64,
+    r_scan_m: f64,
+    destination: DVec2,
+    start_shape: ShapeKind,
+    obstacles: Obstacles,
+    pub steps: u64,
+    pub sim_time_s: f64,
+    pub collisions: u64,
+    pub events: Vec<Event>,
+    dev_sum: f64,
+    dev_count: u64,
+    pub max_fp_deviation_m: Option<f64>,
+    pub min_robot_distance_m: Option<f64>,
+    pub min_obstacle_clearance_m: Option<f64>,
+    pub first_assigned_s: Option<f64>,
+    pub arrived_s: Option<f64>,
+    settled_since_s: Option<f64>,
+    pub settled: bool,
+    last_obstacle_seen_s: Option<f64>,
+    pub regeneration_time_s: Option<f64>,
+    pub broken: bool,
+    lost: Vec<bool>,
+    /// Robots lost (no LL in sight) at the last step.
+    pub lost_now: usize,
+    last_assignment: Vec<(u16, u16, u32)>,
+    pub fl: Option<usize>,
+    /// Every robot's positions every few steps, m.
+    pub traces: Vec<Vec<DVec2>>,
+    /// Formation snapshots: (t_s, every robot's position, follower-to-LL links by robot).
+    pub snapshots: Vec<(f64, Vec<DVec2>, Vec<(usize, usize)>)>,
+    snapshot_every_steps: u64,
+    /// Last known robot positions and FP deviations (for the progress line).
+    pub mean_now_m: f64,
+}
+
+impl Metrics {
+    pub fn new(s: &Scenario) -> Self {
+        let snapshot_every_steps = ((10.0 / s.dt_s).round() as u64).max(1);
+        Self {
+            dt_s: s.dt_s,
+            radius_m: s.robot.radius_m(),
+            r_scan_m: s.laser.range_max_m,
+            destination: s.destination(),
+            start_shape: s.formation.shape,
+            obstacles: s.obstacles(),
+            steps: 0,
+            sim_time_s: 0.0,
+            collisions: 0,
+            events: vec![],
+            dev_sum: 0.0,
+            dev_count: 0,
+            max_fp_deviation_m: None,
+            min_robot_distance_m: None,
+            min_obstacle_clearance_m: None,
+            first_assigned_s: None,
+            arrived_s: None,
+            settled_since_s: None,
+            settled: false,
+            last_obstacle_seen_s: None,
+            regeneration_time_s: None,
+            broken: false,
+            lost: vec![],
+            lost_now: 0,
+            last_assignment: vec![],
+            fl: None,
+            traces: vec![],
+            snapshots: vec![],
+            snapshot_every_steps,
+            mean_now_m: 0.0,
+        }
+    }
+
+    /// Mean FP deviation over followers and steps since the first assignment, m.
+    pub fn mean_fp_deviation_m(&self) -> Option<f64> {
+        (self.dev_count > 0).then(|| self.dev_sum / self.dev_count as f64)
+    }
+
+    /// Whether the run is over: the FL arrived and the formation settled (or had long enough).
+    pub fn finished(&self) -> bool {
+        self.settled || self.arrived_s.is_some_and(|a| self.sim_time_s - a >= SETTLE_LIMIT_S)
+    }
+
+    /// The FL reached the destination and no follower is lost.
+    pub fn completed(&self) -> bool {
+        self.arrived_s.is_some() && self.lost_now == 0
+    }
+
+    /// Takes step `step`: the true state at the step and each agent's status for it.
+    pub fn observe(&mut self, step: u64, t_s: f64, robots: &[RobotTruth], statuses: &[Option<Status>]) {
+        self.steps = step + 1;
+        self.sim_time_s = t_s;
+        let n = robots.len();
+        if self.traces.len() < n {
+            self.traces.resize(n, vec![]);
+            self.lost.resize(n, false);
+        }
+        let pos: Vec<DVec2> = robots.iter().map(|r| DVec2::new(r.x_m, r.y_m)).collect();
+        let present = |i: usize| robots[i].slot != SLOT_EMPTY;
+
+        // Contacts, distances, clearances.
+        for (i, r) in robots.iter().enumerate().filter(|(i, _)| present(*i)) {
+            if r.new_contact & CONTACT_OBSTACLE != 0 {
+                self.collisions += 1;
+                self.events.push(event(t_s, "collision", json!({"robot": i, "with": "obstacle"})));
+            }
+            if r.new_contact & CONTACT_ROBOT != 0 {
+                self.collisions += 1;
+                self.events.push(event(t_s, "collision", json!({"robot": i, "with": "robot"})));
+            }
+            for j in 0..i {
+                if present(j) {
+                    let d = pos[i].distance(pos[j]);
+                    self.min_robot_distance_m = Some(self.min_robot_distance_m.map_or(d, |m| m.min(d)));
+                }
+            }
+            let centre = self.obstacles.distance(pos[i]);
+            if centre.is_finite() {
+                let c = centre - self.radius_m;
+                self.min_obstacle_clearance_m = Some(self.min_obstacle_clearance_m.map_or(c, |m| m.min(c)));
+                if centre <= self.r_scan_m {
+                    self.last_obstacle_seen_s = Some(t_s);
+                }
+            }
+            if step % TRACE_EVERY == 0 {
+                self.traces[i].push(pos[i]);
+            }
+        }
+
+        // The assignment as the agents report it.
+        let status_of = |i: usize| statuses.get(i).copied().flatten().filter(|_| robots[i].slot == SLOT_ACTIVE);
+        let active: Vec<usize> = (0..n).filter(|&i| robots[i].slot == SLOT_ACTIVE).collect();
+        let all_assigned = !active.is_empty() && active.iter().all(|&i| status_of(i).is_some_and(|s| s.fp != NONE));
+        let fl = active.iter().copied().find(|&i| status_of(i).is_some_and(|s| s.fp == 0));
+        self.fl = fl.or(self.fl);
+        if all_assigned {
+            let now: Vec<(u16, u16, u32)> = active.iter().filter_map(|&i| status_of(i).map(|s| (i as u16, s.fp, s.epoch))).collect();
+            if now != self.last_assignment {
+                let fps: Map<String, Value> = now.iter().map(|(r, fp, _)| (r.to_string(), json!(fp))).collect();
+                self.events.push(event(t_s, "assigned", json!({"fp_of_robot": fps})));
+                self.last_assignment = now;
+            }
+            self.first_assigned_s.get_or_insert(t_s);
+        }
+
+        // FP deviation: each follower's true distance from the FP its constraints and its LLs'
+        // true poses define, the formation heading being the FL's true heading.
+        let heading = fl.map(|f| robots[f].yaw_rad);
+        let mut all_in_place = true;
+        let mut step_sum = 0.0;
+        let mut step_n = 0;
+        for &i in &active {
+            let Some(s) = status_of(i) else { continue };
+            if s.lost != 0 && !self.lost[i] {
+                self.broken = true;
+                self.events.push(event(t_s, "broken", json!({"robot": i, "fp": s.fp})));
+            }
+            self.lost[i] = s.lost != 0;
+            if s.fp == NONE || s.fp == 0 {
+                continue;
+            }
+            let (Some(heading), true) = (heading, self.first_assigned_s.is_some()) else { continue };
+            let k = (s.ll_count as usize).min(2);
+            let lls: Vec<DVec2> = s.lls[..k].iter().filter(|&&l| (l as usize) < n).map(|&l| pos[l as usize]).collect();
+            let offsets: Vec<DVec2> = s.offsets_m[..k].iter().map(|o| DVec2::new(o[0], o[1])).collect();
+            let Some(fp) = fp_from_lls(&lls, &offsets, heading, 1.0) else { continue };
+            let dev = pos[i].distance(fp);
+            self.dev_sum += dev;
+            self.dev_count += 1;
+            step_sum += dev;
+            step_n += 1;
+            self.max_fp_deviation_m = Some(self.max_fp_deviation_m.map_or(dev, |m| m.max(dev)));
+            all_in_place &= dev <= IN_PLACE_M;
+            let full_start_shape = s.shape == self.start_shape.code() && s.scale >= 0.999;
+            all_in_place &= full_start_shape;
+        }
+        self.lost_now = active.iter().filter(|&&i| self.lost[i]).count();
+        self.mean_now_m = if step_n > 0 { step_sum / step_n as f64 } else { 0.0 };
+        let in_place = all_assigned && all_in_place;
+
+        if let Some(seen) = self.last_obstacle_seen_s {
+            if in_place && t_s > seen && self.regeneration_time_s.is_none() {
+                self.regeneration_time_s = Some(t_s - seen);
+            }
+            if seen == t_s {
+                self.regeneration_time_s = None;
+            }
+        }
+
+        if let Some(f) = fl {
+            if self.arrived_s.is_none() && pos[f].distance(self.destination) <= ARRIVED_M {
+                self.arrived_s = Some(t_s);
+            }
+        }
+        if self.arrived_s.is_some() && in_place {
+            let since = *self.settled_since_s.get_or_insert(t_s);
+            if t_s - since >= SETTLE_S - 1e-9 {
+                self.settled = true;
+            }
+        } else {
+            self.settled_since_s = None;
+        }
+
+        if step % self.snapshot_every_steps == 0 && all_assigned {
+            let links = active
+                .iter()
+                .filter_map(|&i| status_of(i).map(|s| (i, s)))
+                .flat_map(|(i, s)| s.lls[..(s.ll_count as usize).min(2)].iter().map(move |&l| (i, l as usize)).collect::<Vec<_>>())
+                .collect();
+            self.snapshots.push((t_s, pos.clone(), links));
+        }
+    }
+
+    /// Simulated step length, s.
+    pub fn dt_s(&self) -> f64 {
+        self.dt_s
+    }
+}

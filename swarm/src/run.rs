@@ -1,0 +1,234 @@
+//! `swarm run`: start a run's processes, watch it over iceoryx2, stop it, report.
+
+use crate::launch::{self, LaunchError};
+use crate::metrics::Metrics;
+use crate::report::{report, RunFacts};
+use crate::svg::trajectory_svg;
+use indicatif::{ProgressBar, ProgressStyle};
+use shared_types::msg::agent_to_launcher::Status;
+use shared_types::msg::world_to_observers::Truth;
+use shared_types::process::termination_requested;
+use shared_types::scenario::Scenario;
+use shared_types::services::{create_node, OpenError, Run};
+use std::collections::VecDeque;
+use std::path::{Path, PathBuf};
+use std::process::Child;
+use std::time::{Duration, Instant};
+
+/// How to run.
+#[derive(Clone, Debug)]
+pub struct RunOptions {
+    /// Where report.json, trajectory.svg and the resolved scenario go.
+    pub out_dir: PathBuf,
+    /// Show a progress bar (on a terminal).
+    pub progress: bool,
+    /// Where the binaries are.
+    pub bin_dir: PathBuf,
+    /// The run's id (service prefix); unique per run.
+    pub run_id: String,
+}
+
+/// A failure of the system (exit status 1), not of the formation.
+#[derive(Debug)]
+pub enum RunError {
+    Io(String),
+    Launch(LaunchError),
+    Open(OpenError),
+    /// A process of the run stopped or never answered.
+    Process(String),
+}
+
+impl std::fmt::Display for RunError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            RunError::Io(e) => write!(f, "{e}"),
+            RunError::Launch(e) => write!(f, "{e}"),
+            RunError::Open(e) => write!(f, "{e}"),
+            RunError::Process(e) => write!(f, "{e}"),
+        }
+    }
+}
+
+impl std::error::Error for RunError {}
+
+impl From<OpenError> for RunError {
+    fn from(e: OpenError) -> Self {
+        RunError::Open(e)
+    }
+}
+impl From<LaunchError> for RunError {
+    fn from(e: LaunchError) -> Self {
+        RunError::Launch(e)
+    }
+}
+
+/// What a run produced.
+pub struct RunOutcome {
+    pub report: serde_json::Value,
+    pub report_path: PathBuf,
+    pub svg_path: PathBuf,
+}
+
+/// A run id unique on this machine: the launcher's pid and the time.
+pub fn new_run_id() -> String {
+    let nanos = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(0, |d| d.as_nanos());
+    format!("{}-{:x}", std::process::id(), nanos & 0xffff_ffff_ffff)
+}
+
+/// How long world-sim may take to publish its first step, s.
+const STARTUP_LIMIT: Duration = Duration::from_secs(30);
+/// How long the launcher waits on the truth event before checking on the processes.
+const POLL: Duration = Duration::from_millis(100);
+
+fn port_error(e: &dyn core::fmt::Debug) -> OpenError {
+    OpenError::Service { name: "launcher ports".into(), reason: format!("{e:?}") }
+}
+
+/// Runs `s` to its end and writes the report.
+pub fn run(s: &Scenario, opts: &RunOptions) -> Result<RunOutcome, RunError> {
+    let wall = Instant::now();
+    std::fs::create_dir_all(&opts.out_dir).map_err(|e| RunError::Io(format!("cannot create {}: {e}", opts.out_dir.display())))?;
+    let scenario_path = opts.out_dir.join("scenario.toml");
+    std::fs::write(&scenario_path, s.to_toml()).map_err(|e| RunError::Io(format!("cannot write {}: {e}", scenario_path.display())))?;
+
+    let run = Run::new(&opts.run_id, s.capacity());
+    let node = create_node(&opts.run_id, "launcher")?;
+    // Whatever a killed run left behind goes now, before this run opens its services.
+    node.try_cleanup_dead_nodes();
+    let truth = run.truth(&node)?.subscriber_builder().create().map_err(|e| port_error(&e))?;
+    let truth_event = run.truth_event(&node)?.listener_builder().create().map_err(|e| port_error(&e))?;
+    let statuses = (0..run.agents)
+        .map(|i| run.status(&node, i)?.subscriber_builder().create().map_err(|e| port_error(&e)))
+        .collect::<Result<Vec<_>, _>>()?;
+
+    let mut children = Children::start(s, opts, &scenario_path)?;
+    let mut metrics = Metrics::new(s);
+    let bar = progress_bar(s, opts.progress);
+    let mut pending: VecDeque<Box<Truth>> = VecDeque::new();
+    let mut latest: Vec<VecDeque<Status>> = vec![VecDeque::new(); run.agents];
+    let mut current: Vec<Option<Status>> = vec![None; run.agents];
+    let max_steps = s.max_steps();
+    let started = Instant::now();
+    let mut seen_any = false;
+    let ended_by: String = 'run: loop {
+        if termination_requested() {
+            break "interrupted".into();
+        }
+        if truth_event.timed_wait(|_| {}, POLL).is_err() {
+            break "interrupted".into();
+        }
+        // Truth first, then status: the status of step k is sent before world-sim can publish
+        // step k + 1, so once k + 1 is here every status of k is too.
+        while let Ok(Some(t)) = truth.receive() {
+            pending.push_back(Box::new(*t));
+            seen_any = true;
+        }
+        for (i, sub) in statuses.iter().enumerate() {
+            while let Ok(Some(st)) = sub.receive() {
+                latest[i].push_back(*st);
+            }
+        }
+        while pending.len() >= 2 || pending.front().is_some_and(|t| t.end != 0) {
+            let t = pending.pop_front().expect("non-empty");
+            if t.end != 0 {
+                break 'run "world-sim ended".into();
+            }
+            for (q, cur) in latest.iter_mut().zip(current.iter_mut()) {
+                while q.front().is_some_and(|st| st.step <= t.step) {
+                    *cur = q.pop_front();
+                }
+                // A status older than a few steps belongs to an agent that stopped.
+                if cur.is_some_and(|st| st.step + 2 < t.step) {
+                    *cur = None;
+                }
+            }
+            let n = (t.count as usize).min(t.robots.len());
+            metrics.observe(t.step, t.t_s, &t.robots[..n], &current[..n.min(current.len())]);
+            if t.step % 25 == 0 {
+                bar.set_position(t.step);
+                bar.set_message(format!("t {:.0} s, FP deviation {:.3} m, collisions {}", t.t_s, metrics.mean_now_m, metrics.collisions));
+            }
+            if metrics.finished() {
+                break 'run "settled".into();
+            }
+            if t.step + 1 >= max_steps {
+                break 'run "duration".into();
+            }
+        }
+        if let Some(who) = children.exited() {
+            if !seen_any {
+                children.stop();
+                bar.finish_and_clear();
+                return Err(RunError::Process(format!("{who} exited before the run started")));
+            }
+            break format!("{who} exited");
+        }
+        if !seen_any && started.elapsed() > STARTUP_LIMIT {
+            children.stop();
+            bar.finish_and_clear();
+            return Err(RunError::Process(format!("world-sim published no step within {} s", STARTUP_LIMIT.as_secs())));
+        }
+    };
+    children.stop();
+    bar.finish_and_clear();
+    drop(statuses);
+    drop(truth);
+    drop(truth_event);
+    node.try_cleanup_dead_nodes();
+
+    let facts = RunFacts { scenario: s, wall_time_s: wall.elapsed().as_secs_f64(), ended_by: &ended_by };
+    let rep = report(&metrics, &facts);
+    let report_path = opts.out_dir.join("report.json");
+    let svg_path = opts.out_dir.join("trajectory.svg");
+    let text = serde_json::to_string_pretty(&rep).expect("a report always serialises");
+    std::fs::write(&report_path, text + "\n").map_err(|e| RunError::Io(format!("cannot write {}: {e}", report_path.display())))?;
+    std::fs::write(&svg_path, trajectory_svg(s, &metrics)).map_err(|e| RunError::Io(format!("cannot write {}: {e}", svg_path.display())))?;
+    Ok(RunOutcome { report: rep, report_path, svg_path })
+}
+
+fn progress_bar(s: &Scenario, show: bool) -> ProgressBar {
+    if !show {
+        return ProgressBar::hidden();
+    }
+    let bar = ProgressBar::new(s.max_steps());
+    bar.set_style(ProgressStyle::with_template("{spinner} [{elapsed_precise}] {bar:30} {msg}").expect("valid template"));
+    bar
+}
+
+/// The processes of one run.
+struct Children {
+    /// world-sim, tracker-emulator, then the agents; named for messages.
+    procs: Vec<(String, Child)>,
+}
+
+impl Children {
+    fn start(s: &Scenario, opts: &RunOptions, scenario_path: &Path) -> Result<Self, RunError> {
+        let common = ["--run-id".to_string(), opts.run_id.clone(), "--scenario".into(), scenario_path.display().to_string()];
+        let mut list = vec![("world-sim".to_string(), "world-sim", vec![]), ("tracker-emulator".into(), "tracker-emulator", vec![])];
+        for i in 0..s.robot_count() {
+            list.push((format!("robot-agent {i}"), "robot-agent", vec!["--robot".to_string(), i.to_string()]));
+        }
+        let mut me = Children { procs: vec![] };
+        for (name, bin, extra) in list {
+            let args: Vec<String> = common.iter().cloned().chain(extra).collect();
+            match launch::spawn(&opts.bin_dir, bin, &args) {
+                Ok(c) => me.procs.push((name, c)),
+                Err(e) => {
+                    me.stop();
+                    return Err(e.into());
+                }
+            }
+        }
+        Ok(me)
+    }
+
+    /// The first process that has exited on its own, if any.
+    fn exited(&mut self) -> Option<String> {
+        self.procs.iter_mut().find_map(|(n, c)| (!matches!(c.try_wait(), Ok(None))).then(|| n.clone()))
+    }
+
+    fn stop(&mut self) {
+        let mut cs: Vec<Child> = self.procs.drain(..).map(|(_, c)| c).collect();
+        launch::stop_all(&mut cs, Duration::from_secs(2));
+    }
+}

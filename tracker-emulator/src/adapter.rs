@@ -1,0 +1,71 @@
+//! The tracker process: wakes on each `world/truth`, shows it to the [`Camera`], publishes what
+//! the camera delivered as of that step on `tracker/markers`, and wakes every agent.
+
+use crate::camera::{Camera, CameraParams};
+use shared_types::geometry::Pose;
+use shared_types::msg::tracker_to_agent::{Marker, Markers};
+use shared_types::msg::world_to_observers::{Truth, SLOT_EMPTY};
+use shared_types::process::{termination_requested, ChildArgs};
+use shared_types::services::{create_node, OpenError, Run};
+use std::time::Duration;
+
+/// How long to wait for world-sim before checking for a stop request again.
+const POLL: Duration = Duration::from_millis(200);
+
+/// Runs the tracker until the run ends, world-sim's truth says `end`, or SIGINT/SIGTERM.
+pub fn run(args: &ChildArgs) -> Result<(), OpenError> {
+    let scenario = args.load_scenario("tracker-emulator");
+    let run = Run::new(&args.run_id, scenario.capacity());
+    let node = create_node(&args.run_id, "tracker")?;
+    let service_error = |e: &dyn core::fmt::Debug| OpenError::Service { name: "tracker ports".into(), reason: format!("{e:?}") };
+    let truth = run.truth(&node)?.subscriber_builder().create().map_err(|e| service_error(&e))?;
+    let truth_event = run.truth_event(&node)?.listener_builder().create().map_err(|e| service_error(&e))?;
+    let markers = run.markers(&node)?.publisher_builder().create().map_err(|e| service_error(&e))?;
+    let wakes = (0..run.agents)
+        .map(|i| run.wake(&node, i)?.notifier_builder().create().map_err(|e| service_error(&e)))
+        .collect::<Result<Vec<_>, _>>()?;
+
+    let mut camera = Camera::new(CameraParams::from(&scenario.tracker), scenario.seed);
+    let mut poses: Vec<Option<Pose>> = Vec::with_capacity(run.agents);
+    loop {
+        if termination_requested() {
+            return Ok(());
+        }
+        if truth_event.timed_wait(|_| {}, POLL).is_err() {
+            return Ok(());
+        }
+        while let Ok(Some(sample)) = truth.receive() {
+            let t: &Truth = &sample;
+            if t.end != 0 {
+                return Ok(());
+            }
+            let n = (t.count as usize).min(t.robots.len());
+            poses.clear();
+            poses.extend(t.robots[..n].iter().map(|r| {
+                (r.slot != SLOT_EMPTY).then(|| Pose::new(r.x_m, r.y_m, r.yaw_rad))
+            }));
+            let frame = camera.observe(t.t_s, &poses);
+            let Ok(out) = markers.loan_uninit() else { continue };
+            let mut out = out.write_payload(Markers::default());
+            let m = out.payload_mut();
+            m.step = t.step;
+            m.count = n as u32;
+            if let Some(f) = frame {
+                m.capture_t_s = f.capture_t_s;
+                for (slot, det) in m.markers.iter_mut().zip(&f.markers) {
+                    if let Some(p) = det {
+                        *slot = Marker { x_m: p.x, y_m: p.y, yaw_rad: p.yaw, valid: 1, _pad: [0; 7] };
+                    }
+                }
+            } else {
+                m.capture_t_s = f64::NAN;
+            }
+            if out.send().is_err() {
+                continue;
+            }
+            for w in wakes.iter().take(n) {
+                let _ = w.notify();
+            }
+        }
+    }
+}

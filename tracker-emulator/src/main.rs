@@ -1,0 +1,9 @@
+use clap::Parser;
+
+fn main() {
+    let args = shared_types::process::ChildArgs::parse();
+    if let Err(e) = tracker_emulator::adapter::run(&args) {
+        eprintln!("tracker-emulator: {e}");
+        std::process::exit(1);
+    }
+}

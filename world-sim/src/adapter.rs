@@ -1,0 +1,255 @@
+//! The world-sim process: owns the iceoryx2 ports and drives the pure [`World`].
+//!
+//! Each step k: publish `world/truth` (tracker, launcher), cast and publish every active
+//! robot's scan and wake its agent; then collect the agents' commands for step k and advance.
+//! - lockstep: step k+1 once every active agent has answered step k; an agent silent past the
+//!   deadline is stopped (its robot stands still and stays in the world);
+//! - realtime: step on the wall clock at dt; a late command keeps the last one, a command older
+//!   than the deadline stops the robot.
+
+use crate::lidar::{add_noise, LaserParams};
+use crate::world::{step, World, WorldParams};
+use crate::kinematics::DriveLimits;
+use iceoryx2::port::publisher::Publisher;
+use iceoryx2::prelude::PortFactory;
+use iceoryx2::port::{BackpressureAction, BackpressureInfo};
+use rand_chacha::ChaCha8Rng;
+use shared_types::geometry::Pose;
+use shared_types::msg::agent_to_world::Cmd;
+use shared_types::msg::world_to_agent::Scan;
+use shared_types::msg::world_to_observers::{RobotTruth, Truth, SLOT_ACTIVE};
+use shared_types::msg::READY_STEP;
+use shared_types::noise::{stream, Source};
+use shared_types::process::{termination_requested, ChildArgs};
+use shared_types::scenario::{Mode, Scenario};
+use shared_types::services::{create_node, OpenError, Run, Svc};
+use std::time::{Duration, Instant};
+
+/// How long the world waits for every agent and observer to come up.
+const STARTUP_LIMIT: Duration = Duration::from_secs(30);
+/// How long one wait lasts before checking for a stop request.
+const POLL: Duration = Duration::from_millis(100);
+/// Subscribers of `world/truth` that must be there before step 0: the tracker, the launcher.
+const TRUTH_OBSERVERS: usize = 2;
+/// Longest the world waits on a full truth buffer (the launcher behind) before dropping.
+const TRUTH_BACKPRESSURE_LIMIT: Duration = Duration::from_secs(10);
+
+fn port_error(e: &dyn core::fmt::Debug) -> OpenError {
+    OpenError::Service { name: "world-sim ports".into(), reason: format!("{e:?}") }
+}
+
+/// Why the world stopped early.
+#[derive(Debug)]
+pub enum WorldError {
+    Open(OpenError),
+    /// Not every agent or observer came up in time.
+    Startup(String),
+}
+
+impl std::fmt::Display for WorldError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            WorldError::Open(e) => write!(f, "{e}"),
+            WorldError::Startup(e) => write!(f, "{e}"),
+        }
+    }
+}
+
+impl From<OpenError> for WorldError {
+    fn from(e: OpenError) -> Self {
+        WorldError::Open(e)
+    }
+}
+
+/// The world's physics and laser, from the scenario.
+pub fn world_params(s: &Scenario) -> (WorldParams, LaserParams) {
+    let wp = WorldParams {
+        dt_s: s.dt_s,
+        robot_radius_m: s.robot.radius_m(),
+        drive: DriveLimits { wheel_base_m: s.robot.wheel_base_m, max_wheel_speed_mps: s.robot.max_wheel_speed_mps },
+    };
+    let lp = LaserParams { beams: s.laser.beams, range_max_m: s.laser.range_max_m, range_noise_sd_m: s.laser.range_noise_sd_m };
+    (wp, lp)
+}
+
+/// A command as the world will drive it: finite, or nothing.
+fn sane(c: &Cmd) -> (f64, f64) {
+    if c.v_mps.is_finite() && c.omega_radps.is_finite() {
+        (c.v_mps, c.omega_radps)
+    } else {
+        (0.0, 0.0)
+    }
+}
+
+/// Runs the world until the run's duration, or SIGINT/SIGTERM.
+pub fn run(args: &ChildArgs) -> Result<(), WorldError> {
+    let s = args.load_scenario("world-sim");
+    let run = Run::new(&args.run_id, s.capacity());
+    let node = create_node(&args.run_id, "world")?;
+    let truth_service = run.truth(&node)?;
+    let truth_pub = truth_service
+        .publisher_builder()
+        .set_backpressure_handler(|info: &BackpressureInfo| {
+            if termination_requested() || info.elapsed_time > TRUTH_BACKPRESSURE_LIMIT {
+                BackpressureAction::DiscardData
+            } else {
+                std::thread::yield_now();
+                BackpressureAction::Retry
+            }
+        })
+        .create()
+        .map_err(|e| port_error(&e))?;
+    let truth_event = run.truth_event(&node)?.notifier_builder().create().map_err(|e| port_error(&e))?;
+    let cmd_event = run.cmd_event(&node)?.listener_builder().create().map_err(|e| port_error(&e))?;
+    let mut scans = Vec::with_capacity(run.agents);
+    let mut wakes = Vec::with_capacity(run.agents);
+    let mut cmds_in = Vec::with_capacity(run.agents);
+    for i in 0..run.agents {
+        scans.push(run.scan(&node, i)?.publisher_builder().create().map_err(|e| port_error(&e))?);
+        wakes.push(run.wake(&node, i)?.notifier_builder().create().map_err(|e| port_error(&e))?);
+        cmds_in.push(run.cmd(&node, i)?.subscriber_builder().create().map_err(|e| port_error(&e))?);
+    }
+
+    let (params, laser) = world_params(&s);
+    let poses: Vec<Pose> = s.robots.iter().map(|r| r.pose()).collect();
+    let mut world = World::new(&poses, s.obstacles());
+    let mut rngs: Vec<ChaCha8Rng> = (0..run.agents).map(|i| stream(s.seed, Source::Laser(i))).collect();
+    let n = world.robots.len();
+
+    // Step 0 waits for every agent's hello and for the tracker and launcher to listen.
+    let started = Instant::now();
+    let mut ready = vec![false; n];
+    loop {
+        if termination_requested() {
+            return Ok(());
+        }
+        for (i, sub) in cmds_in.iter().enumerate().take(n) {
+            while let Ok(Some(c)) = sub.receive() {
+                ready[i] |= c.step == READY_STEP;
+            }
+        }
+        let observers = truth_service.dynamic_config().number_of_subscribers();
+        if ready.iter().all(|&r| r) && observers >= TRUTH_OBSERVERS {
+            break;
+        }
+        if started.elapsed() > STARTUP_LIMIT {
+            let missing: Vec<String> = ready.iter().enumerate().filter(|(_, r)| !**r).map(|(i, _)| i.to_string()).collect();
+            return Err(WorldError::Startup(format!(
+                "not ready after {} s: agents [{}] silent, {observers} of {TRUTH_OBSERVERS} observers listening",
+                STARTUP_LIMIT.as_secs(),
+                missing.join(", ")
+            )));
+        }
+        let _ = cmd_event.timed_wait(|_| {}, Duration::from_millis(5));
+    }
+
+    let lockstep = s.mode == Mode::Lockstep;
+    let deadline = if lockstep { Duration::from_secs_f64(s.step_deadline_s) } else { Duration::from_secs_f64(s.step_deadline_s.max(s.dt_s)) };
+    let dt = Duration::from_secs_f64(s.dt_s);
+    let mut cmds = vec![(0.0, 0.0); n];
+    let mut answered = vec![false; n];
+    let mut last_heard = vec![Instant::now(); n];
+    let mut scan_buf = vec![f32::INFINITY; laser.beams];
+    let clock0 = Instant::now();
+    let max_steps = s.max_steps() + 1;
+
+    for k in 0..=max_steps {
+        let t_s = k as f64 * s.dt_s;
+        let end = k == max_steps;
+        publish_truth(&truth_pub, &world, k, t_s, end);
+        let _ = truth_event.notify();
+        if end {
+            break;
+        }
+        for i in 0..n {
+            if world.robots[i].slot != SLOT_ACTIVE {
+                continue;
+            }
+            world.cast_scan(i, &params, &laser, &mut scan_buf);
+            add_noise(&mut scan_buf, laser.range_noise_sd_m, laser.range_max_m, &mut rngs[i]);
+            let mut scan = Scan {
+                step: k,
+                t_s,
+                angle_min_rad: -core::f32::consts::PI,
+                angle_increment_rad: core::f32::consts::TAU / laser.beams as f32,
+                range_min_m: 0.0,
+                range_max_m: laser.range_max_m as f32,
+                beams: laser.beams as u32,
+                ..Scan::default()
+            };
+            scan.ranges_m[..laser.beams].copy_from_slice(&scan_buf);
+            let _ = scans[i].send_copy(scan);
+            let _ = wakes[i].notify();
+        }
+
+        // Collect the commands for step k.
+        answered.iter_mut().for_each(|a| *a = false);
+        let step_start = Instant::now();
+        let wake_at = clock0 + dt * (k as u32 + 1);
+        loop {
+            if termination_requested() {
+                return Ok(());
+            }
+            for (i, sub) in cmds_in.iter().enumerate().take(n) {
+                while let Ok(Some(c)) = sub.receive() {
+                    if c.step == k || (!lockstep && c.step != READY_STEP && c.step <= k) {
+                        cmds[i] = sane(&c);
+                        answered[i] = true;
+                        last_heard[i] = Instant::now();
+                    }
+                }
+            }
+            let active: Vec<usize> = (0..n).filter(|&i| world.robots[i].slot == SLOT_ACTIVE).collect();
+            if lockstep {
+                if active.iter().all(|&i| answered[i]) {
+                    break;
+                }
+                let waited = step_start.elapsed();
+                if waited >= deadline {
+                    for &i in active.iter().filter(|&&i| !answered[i]) {
+                        world.stop_robot(i);
+                    }
+                    break;
+                }
+                let _ = cmd_event.timed_wait(|_| {}, (deadline - waited).min(POLL));
+            } else {
+                let now = Instant::now();
+                if now >= wake_at {
+                    for &i in &active {
+                        if now.duration_since(last_heard[i]) > deadline {
+                            world.stop_robot(i);
+                        }
+                    }
+                    break;
+                }
+                let _ = cmd_event.timed_wait(|_| {}, (wake_at - now).min(POLL));
+            }
+        }
+        step(&mut world, &params, &cmds);
+    }
+    Ok(())
+}
+
+fn publish_truth(publisher: &Publisher<Svc, Truth, ()>, world: &World, k: u64, t_s: f64, end: bool) {
+    let Ok(sample) = publisher.loan_uninit() else { return };
+    let mut sample = sample.write_payload(Truth::default());
+    let t = sample.payload_mut();
+    t.step = k;
+    t.t_s = t_s;
+    t.count = world.robots.len() as u32;
+    t.end = end as u32;
+    for (out, r) in t.robots.iter_mut().zip(&world.robots) {
+        *out = RobotTruth {
+            x_m: r.pose.x,
+            y_m: r.pose.y,
+            yaw_rad: r.pose.yaw,
+            v_mps: r.v_mps,
+            omega_radps: r.omega_radps,
+            slot: r.slot,
+            contact: r.contact,
+            new_contact: r.new_contact,
+            _pad: [0; 5],
+        };
+    }
+    let _ = sample.send();
+}
