@@ -18,7 +18,7 @@ const SETTLE_S: f64 = 1.0;
 /// The run ends this long after the FL arrived even if the formation never settles, s.
 const SETTLE_LIMIT_S: f64 = 20.0;
 /// Positions are kept for the trajectory every this many steps.
-const TRACE_EVERY: u64 = 5;
+pub const TRACE_EVERY: u64 = 5;
 
 /// One event of the report.
 #[derive(Clone, Debug, PartialEq)]
@@ -72,8 +72,10 @@ pub struct Metrics {
     /// Formation snapshots: (t_s, every robot's position, follower-to-LL links by robot).
     pub snapshots: Vec<(f64, Vec<DVec2>, Vec<(usize, usize)>)>,
     snapshot_every_steps: u64,
-    /// Last known robot positions and FP deviations (for the progress line).
+    /// Mean FP deviation over the followers at the last step, m (for the progress line).
     pub mean_now_m: f64,
+    /// (t_s, mean, max FP deviation over the followers, m) every few steps.
+    pub series: Vec<(f64, f64, f64)>,
 }
 
 impl Metrics {
@@ -110,6 +112,7 @@ impl Metrics {
             snapshots: vec![],
             snapshot_every_steps,
             mean_now_m: 0.0,
+            series: vec![],
         }
     }
 
@@ -190,6 +193,7 @@ impl Metrics {
         let heading = fl.map(|f| robots[f].yaw_rad);
         let mut all_in_place = true;
         let mut step_sum = 0.0;
+        let mut step_max: f64 = 0.0;
         let mut step_n = 0;
         for &i in &active {
             let Some(s) = status_of(i) else { continue };
@@ -210,6 +214,7 @@ impl Metrics {
             self.dev_sum += dev;
             self.dev_count += 1;
             step_sum += dev;
+            step_max = step_max.max(dev);
             step_n += 1;
             self.max_fp_deviation_m = Some(self.max_fp_deviation_m.map_or(dev, |m| m.max(dev)));
             all_in_place &= dev <= IN_PLACE_M;
@@ -218,6 +223,9 @@ impl Metrics {
         }
         self.lost_now = active.iter().filter(|&&i| self.lost[i]).count();
         self.mean_now_m = if step_n > 0 { step_sum / step_n as f64 } else { 0.0 };
+        if step % TRACE_EVERY == 0 && step_n > 0 {
+            self.series.push((t_s, self.mean_now_m, step_max));
+        }
         let in_place = all_assigned && all_in_place;
 
         if let Some(seen) = self.last_obstacle_seen_s {

@@ -182,6 +182,11 @@ pub fn run(s: &Scenario, opts: &RunOptions) -> Result<RunOutcome, RunError> {
     let svg_path = opts.out_dir.join("trajectory.svg");
     let text = serde_json::to_string_pretty(&rep).expect("a report always serialises");
     std::fs::write(&report_path, text + "\n").map_err(|e| RunError::Io(format!("cannot write {}: {e}", report_path.display())))?;
+    let csv: String = std::iter::once("t_s,mean_fp_deviation_m,max_fp_deviation_m\n".to_string())
+        .chain(metrics.series.iter().map(|(t, mean, max)| format!("{t:.2},{mean:.6},{max:.6}\n")))
+        .collect();
+    let csv_path = opts.out_dir.join("deviation.csv");
+    std::fs::write(&csv_path, csv).map_err(|e| RunError::Io(format!("cannot write {}: {e}", csv_path.display())))?;
     std::fs::write(&svg_path, trajectory_svg(s, &metrics)).map_err(|e| RunError::Io(format!("cannot write {}: {e}", svg_path.display())))?;
     Ok(RunOutcome { report: rep, report_path, svg_path })
 }

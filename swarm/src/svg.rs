@@ -103,7 +103,7 @@ pub fn trajectory_svg(s: &Scenario, m: &Metrics) -> String {
     for e in &m.events {
         let Some(robot) = e.detail.get("robot").and_then(|r| r.as_u64()) else { continue };
         let Some(trace) = m.traces.get(robot as usize) else { continue };
-        let k = ((e.t_s / m.dt_s()) as usize / 5).min(trace.len().saturating_sub(1));
+        let k = ((e.t_s / m.dt_s()) as usize / crate::metrics::TRACE_EVERY as usize).min(trace.len().saturating_sub(1));
         let Some(&p) = trace.get(k) else { continue };
         let colour = match e.kind {
             "collision" => "#e00",
