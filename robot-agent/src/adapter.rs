@@ -134,6 +134,7 @@ pub fn run(args: &ChildArgs) -> Result<(), OpenError> {
             flags: &heard_flags,
         };
         let out = agent.step(&inputs);
+        if std::env::var_os("SWARM_DEBUG").is_some() && k % 25 == 0 { eprintln!("agent {me} step {k} fp {} mode {} bids {} heard {} markers {}", out.status.fp, out.status.mode, out.bids.is_some(), heard_bids.len(), marker_poses.len()); }
         if let Some(b) = out.bids {
             let _ = bids_pub.send_copy(b);
         }

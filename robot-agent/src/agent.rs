@@ -93,7 +93,10 @@ impl Agent {
             None => vec![],
         };
         let mut bids = None;
-        if self.round_step.is_none() && self.assignment.phase != Phase::Done {
+        // Rounds start on a grid of steps every agent knows, so agents that started a step
+        // apart still bid in the same rounds.
+        let on_grid = inp.step % self.cfg.round_lag_steps.max(1) == 0;
+        if self.round_step.is_none() && on_grid && self.assignment.phase != Phase::Done {
             self.round_step = Some(inp.step);
             bids = self.make_bids(inp.step, &seen);
         }

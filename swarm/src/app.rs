@@ -66,7 +66,7 @@ fn run_command(args: RunArgs) -> i32 {
         out_dir,
         progress: !args.quiet && std::io::stderr().is_terminal(),
         bin_dir: crate::launch::bin_dir(),
-        run_id: new_run_id(),
+        run_id: args.run_id.clone().unwrap_or_else(new_run_id),
     };
     match run(&s, &opts) {
         Ok(outcome) => {

@@ -46,6 +46,9 @@ pub struct RunArgs {
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
+    /// Run id, the prefix of every service of the run (default: made from the pid and time).
+    #[arg(long, hide = true)]
+    pub run_id: Option<String>,
 }
 
 /// `ROBOT@SECONDS` as (robot, seconds).
