@@ -32,34 +32,80 @@ const MARKER_HISTORY: usize = 8;
 const BID_HISTORY_STEPS: u64 = 16;
 
 fn port_error(e: &dyn core::fmt::Debug) -> OpenError {
-    OpenError::Service { name: "robot-agent ports".into(), reason: format!("{e:?}") }
+    OpenError::Service {
+        name: "robot-agent ports".into(),
+        reason: format!("{e:?}"),
+    }
 }
 
 /// Runs agent `args.robot` until the run ends or SIGINT/SIGTERM.
 pub fn run(args: &ChildArgs) -> Result<(), OpenError> {
     let scenario = args.load_scenario("robot-agent");
     let Some(me) = args.robot.filter(|&r| r < scenario.capacity()) else {
-        eprintln!("robot-agent: --robot must be an index below {}", scenario.capacity());
+        eprintln!(
+            "robot-agent: --robot must be an index below {}",
+            scenario.capacity()
+        );
         std::process::exit(2);
     };
     let run = Run::new(&args.run_id, scenario.capacity());
     let node = create_node(&args.run_id, &format!("agent-{me}"))?;
-    let scan_sub = run.scan(&node, me)?.subscriber_builder().create().map_err(|e| port_error(&e))?;
-    let wake = run.wake(&node, me)?.listener_builder().create().map_err(|e| port_error(&e))?;
-    let cmd_pub = run.cmd(&node, me)?.publisher_builder().create().map_err(|e| port_error(&e))?;
-    let cmd_event = run.cmd_event(&node)?.notifier_builder().create().map_err(|e| port_error(&e))?;
-    let markers_sub = run.markers(&node)?.subscriber_builder().create().map_err(|e| port_error(&e))?;
+    let scan_sub = run
+        .scan(&node, me)?
+        .subscriber_builder()
+        .create()
+        .map_err(|e| port_error(&e))?;
+    let wake = run
+        .wake(&node, me)?
+        .listener_builder()
+        .create()
+        .map_err(|e| port_error(&e))?;
+    let cmd_pub = run
+        .cmd(&node, me)?
+        .publisher_builder()
+        .create()
+        .map_err(|e| port_error(&e))?;
+    let cmd_event = run
+        .cmd_event(&node)?
+        .notifier_builder()
+        .create()
+        .map_err(|e| port_error(&e))?;
+    let markers_sub = run
+        .markers(&node)?
+        .subscriber_builder()
+        .create()
+        .map_err(|e| port_error(&e))?;
     let bids_service = run.bids(&node)?;
-    let bids_pub = bids_service.publisher_builder().create().map_err(|e| port_error(&e))?;
-    let bids_sub = bids_service.subscriber_builder().create().map_err(|e| port_error(&e))?;
+    let bids_pub = bids_service
+        .publisher_builder()
+        .create()
+        .map_err(|e| port_error(&e))?;
+    let bids_sub = bids_service
+        .subscriber_builder()
+        .create()
+        .map_err(|e| port_error(&e))?;
     let flags_service = run.flags(&node)?;
-    let flags_pub = flags_service.publisher_builder().create().map_err(|e| port_error(&e))?;
-    let flags_sub = flags_service.subscriber_builder().create().map_err(|e| port_error(&e))?;
-    let status_pub = run.status(&node, me)?.publisher_builder().create().map_err(|e| port_error(&e))?;
+    let flags_pub = flags_service
+        .publisher_builder()
+        .create()
+        .map_err(|e| port_error(&e))?;
+    let flags_sub = flags_service
+        .subscriber_builder()
+        .create()
+        .map_err(|e| port_error(&e))?;
+    let status_pub = run
+        .status(&node, me)?
+        .publisher_builder()
+        .create()
+        .map_err(|e| port_error(&e))?;
 
     // Hello: world-sim starts stepping once every agent has said it is listening. Said again
     // until the first scan comes, since world-sim may not have been connected to hear it.
-    let hello = Cmd { step: READY_STEP, robot: me as u32, ..Cmd::default() };
+    let hello = Cmd {
+        step: READY_STEP,
+        robot: me as u32,
+        ..Cmd::default()
+    };
 
     let lockstep = scenario.mode == Mode::Lockstep;
     let mut agent = Agent::new(AgentConfig::from_scenario(&scenario, me));
@@ -78,7 +124,11 @@ pub fn run(args: &ChildArgs) -> Result<(), OpenError> {
             cmd_pub.send_copy(hello).map_err(|e| port_error(&e))?;
             cmd_event.notify().map_err(|e| port_error(&e))?;
         }
-        let wait = if last_step.is_none() { STARTUP_POLL } else { POLL };
+        let wait = if last_step.is_none() {
+            STARTUP_POLL
+        } else {
+            POLL
+        };
         if wake.timed_wait(|_| {}, wait).is_err() {
             return Ok(());
         }
@@ -113,12 +163,20 @@ pub fn run(args: &ChildArgs) -> Result<(), OpenError> {
                 None => continue, // not delivered yet: wait for the tracker's wake-up
             }
         } else {
-            markers.iter().rev().find(|m| m.step <= k).map(|m| m.as_ref())
+            markers
+                .iter()
+                .rev()
+                .find(|m| m.step <= k)
+                .map(|m| m.as_ref())
         };
         marker_poses.clear();
         if let Some(f) = frame {
             let n = (f.count as usize).min(f.markers.len());
-            marker_poses.extend(f.markers[..n].iter().map(|m| marker_pose(m.x_m, m.y_m, m.yaw_rad, m.valid != 0)));
+            marker_poses.extend(
+                f.markers[..n]
+                    .iter()
+                    .map(|m| marker_pose(m.x_m, m.y_m, m.yaw_rad, m.valid != 0)),
+            );
         }
         // Lockstep: only what was sent before this step began; never a faster agent's step k.
         flags.retain(|f| f.step + BID_HISTORY_STEPS >= k);
@@ -128,19 +186,28 @@ pub fn run(args: &ChildArgs) -> Result<(), OpenError> {
         let inputs = Inputs {
             step: k,
             t_s: s.t_s,
-            scan: ScanView { angle_min_rad: s.angle_min_rad as f64, angle_increment_rad: s.angle_increment_rad as f64, ranges_m: s.ranges() },
+            scan: ScanView {
+                angle_min_rad: s.angle_min_rad as f64,
+                angle_increment_rad: s.angle_increment_rad as f64,
+                ranges_m: s.ranges(),
+            },
             markers: &marker_poses,
             bids: &heard_bids,
             flags: &heard_flags,
         };
         let out = agent.step(&inputs);
-        if std::env::var_os("SWARM_DEBUG").is_some() && k % 25 == 0 { eprintln!("agent {me} step {k} fp {} mode {} bids {} heard {} markers {}", out.status.fp, out.status.mode, out.bids.is_some(), heard_bids.len(), marker_poses.len()); }
         if let Some(b) = out.bids {
             let _ = bids_pub.send_copy(b);
         }
         let _ = flags_pub.send_copy(out.flags);
         let _ = status_pub.send_copy(out.status);
-        let cmd = Cmd { step: k, robot: me as u32, _pad: 0, v_mps: out.v_mps, omega_radps: out.omega_radps };
+        let cmd = Cmd {
+            step: k,
+            robot: me as u32,
+            _pad: 0,
+            v_mps: out.v_mps,
+            omega_radps: out.omega_radps,
+        };
         let _ = cmd_pub.send_copy(cmd);
         let _ = cmd_event.notify();
         last_step = Some(k);

@@ -71,7 +71,17 @@ impl Agent {
     pub fn new(cfg: AgentConfig) -> Self {
         let path = path(&cfg.waypoints, cfg.destination);
         let assignment = Assignment::new(cfg.shape, cfg.params.spacing_m);
-        Self { cfg, path, epoch: 0, assignment, leader: LeaderState::default(), own: None, last_cmd: (0.0, 0.0), motion: None, round_step: None }
+        Self {
+            cfg,
+            path,
+            epoch: 0,
+            assignment,
+            leader: LeaderState::default(),
+            own: None,
+            last_cmd: (0.0, 0.0),
+            motion: None,
+            round_step: None,
+        }
     }
 
     pub fn assignment(&self) -> &Assignment {
@@ -84,31 +94,53 @@ impl Agent {
         self.hear_flags(inp.flags);
         // A round is resolved `round_lag_steps` after its bids went out, from the bids stamped
         // with that step: every agent resolves the same rounds over the same bids.
-        if let Some(sent) = self.round_step.filter(|&s| inp.step >= s + self.cfg.round_lag_steps) {
-            self.assignment.resolve(&decode_bids(inp.bids, self.epoch, sent));
+        if let Some(sent) = self
+            .round_step
+            .filter(|&s| inp.step >= s + self.cfg.round_lag_steps)
+        {
+            self.assignment
+                .resolve(&decode_bids(inp.bids, self.epoch, sent));
             self.round_step = None;
         }
         let seen = match self.own {
-            Some(own) => sightings(me, own, inp.markers, &inp.scan, self.cfg.r_scan_m, self.cfg.radius_m),
+            Some(own) => sightings(
+                me,
+                own,
+                inp.markers,
+                &inp.scan,
+                self.cfg.r_scan_m,
+                self.cfg.radius_m,
+            ),
             None => vec![],
         };
         let mut bids = None;
         // Rounds start on a grid of steps every agent knows, so agents that started a step
         // apart still bid in the same rounds.
-        let on_grid = inp.step % self.cfg.round_lag_steps.max(1) == 0;
+        let on_grid = inp.step.is_multiple_of(self.cfg.round_lag_steps.max(1));
         if self.round_step.is_none() && on_grid && self.assignment.phase != Phase::Done {
             self.round_step = Some(inp.step);
             bids = self.make_bids(inp.step, &seen);
         }
 
-        let mut status = Status { step: inp.step, robot: me as u16, epoch: self.epoch, shape: self.assignment.kind.code(), ..Status::default() };
+        let mut status = Status {
+            step: inp.step,
+            robot: me as u16,
+            epoch: self.epoch,
+            shape: self.assignment.kind.code(),
+            ..Status::default()
+        };
         let (v, w) = self.control(&seen, &mut status);
         let (v, w) = self.cfg.limit(v, w);
         self.last_cmd = (v, w);
         status.v_mps = v;
         status.omega_radps = w;
 
-        let mut flags = Flags { step: inp.step, robot: me as u16, epoch: self.epoch, ..Flags::default() };
+        let mut flags = Flags {
+            step: inp.step,
+            robot: me as u16,
+            epoch: self.epoch,
+            ..Flags::default()
+        };
         if self.is_leader() {
             if let Some(own) = self.own {
                 flags.bits |= FLAG_LEADER;
@@ -116,7 +148,13 @@ impl Agent {
                 flags.speed_mps = v;
             }
         }
-        Outputs { v_mps: v, omega_radps: w, bids, flags, status }
+        Outputs {
+            v_mps: v,
+            omega_radps: w,
+            bids,
+            flags,
+            status,
+        }
     }
 
     fn is_leader(&self) -> bool {
@@ -131,21 +169,32 @@ impl Agent {
                 let (v, w) = self.last_cmd;
                 let dt = self.cfg.dt_s;
                 let yaw = p.yaw + w * dt / 2.0;
-                Some(Pose::new(p.x + v * dt * yaw.cos(), p.y + v * dt * yaw.sin(), wrap_angle(p.yaw + w * dt)))
+                Some(Pose::new(
+                    p.x + v * dt * yaw.cos(),
+                    p.y + v * dt * yaw.sin(),
+                    wrap_angle(p.yaw + w * dt),
+                ))
             }
             (None, None) => None,
         };
     }
 
     fn hear_flags(&mut self, flags: &[Flags]) {
-        let Some(fl) = self.assignment.leader() else { return };
+        let Some(fl) = self.assignment.leader() else {
+            return;
+        };
         if fl == self.cfg.robot {
             return;
         }
-        let from_fl = flags.iter().filter(|f| f.robot as usize == fl && f.bits & FLAG_LEADER != 0);
+        let from_fl = flags
+            .iter()
+            .filter(|f| f.robot as usize == fl && f.bits & FLAG_LEADER != 0);
         if let Some(f) = from_fl.max_by_key(|f| f.step) {
             if f.heading_rad.is_finite() && f.speed_mps.is_finite() {
-                self.motion = Some(FormationMotion { heading_rad: wrap_angle(f.heading_rad), speed_mps: f.speed_mps.clamp(-1.0, 1.0) });
+                self.motion = Some(FormationMotion {
+                    heading_rad: wrap_angle(f.heading_rad),
+                    speed_mps: f.speed_mps.clamp(-1.0, 1.0),
+                });
             }
         }
     }
@@ -162,17 +211,32 @@ impl Agent {
     fn make_bids(&self, step: u64, seen: &[Sighting]) -> Option<Bids> {
         let own = self.own?;
         let me = self.cfg.robot;
-        let mut out = Bids { step, epoch: self.epoch, robot: me as u16, ..Bids::default() };
+        let mut out = Bids {
+            step,
+            epoch: self.epoch,
+            robot: me as u16,
+            ..Bids::default()
+        };
         let kind = self.assignment.kind;
         match self.assignment.phase {
             Phase::ElectLeader => {
                 let d = own.p().distance(self.cfg.destination);
-                out.push(BidEntry { fp: 0, shape: kind.code(), _pad: 0, cost_m: d as f32 });
+                out.push(BidEntry {
+                    fp: 0,
+                    shape: kind.code(),
+                    _pad: 0,
+                    cost_m: d as f32,
+                });
             }
             Phase::Assigning if self.assignment.fp_of(me).is_none() => {
                 for fp in self.assignment.open_fps() {
                     if let Some(cost) = bid_cost(&self.errors_to(fp, own, seen, 1.0)) {
-                        out.push(BidEntry { fp: fp as u16, shape: kind.code(), _pad: 0, cost_m: cost as f32 });
+                        out.push(BidEntry {
+                            fp: fp as u16,
+                            shape: kind.code(),
+                            _pad: 0,
+                            cost_m: cost as f32,
+                        });
                     }
                 }
             }
@@ -195,7 +259,9 @@ impl Agent {
     }
 
     fn control(&mut self, seen: &[Sighting], status: &mut Status) -> (f64, f64) {
-        let Some(own) = self.own else { return (0.0, 0.0) };
+        let Some(own) = self.own else {
+            return (0.0, 0.0);
+        };
         let me = self.cfg.robot;
         let Some(fp) = self.assignment.fp_of(me) else {
             status.mode = MODE_UNASSIGNED;
@@ -208,7 +274,13 @@ impl Agent {
             if self.assignment.phase != Phase::Done {
                 return (0.0, 0.0);
             }
-            return leader_cmd(&mut self.leader, own, &self.path, self.cfg.speed_mps, self.cfg.params.k_omega);
+            return leader_cmd(
+                &mut self.leader,
+                own,
+                &self.path,
+                self.cfg.speed_mps,
+                self.cfg.params.k_omega,
+            );
         }
         let scale = 1.0;
         let lls = self.assignment.lls_of(fp);
@@ -243,10 +315,17 @@ fn decode_bids(msgs: &[Bids], epoch: u32, step: u64) -> Vec<Bid> {
     let mut out = Vec::new();
     for m in msgs.iter().filter(|m| m.epoch == epoch && m.step == step) {
         for e in m.entries() {
-            let Some(shape) = ShapeKind::from_code(e.shape) else { continue };
+            let Some(shape) = ShapeKind::from_code(e.shape) else {
+                continue;
+            };
             let cost = e.cost_m as f64;
             if cost.is_finite() && cost >= 0.0 {
-                out.push(Bid { robot: m.robot as usize, shape, fp: e.fp as usize, cost_m: cost });
+                out.push(Bid {
+                    robot: m.robot as usize,
+                    shape,
+                    fp: e.fp as usize,
+                    cost_m: cost,
+                });
             }
         }
     }

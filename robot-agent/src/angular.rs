@@ -15,7 +15,13 @@ use shared_types::geometry::wrap_angle;
 /// - `alpha_rad`, `beta_rad`: as above, rad, in (-pi, pi];
 /// - `d_error_m`: distance to the FP, m; `r_dzone_m`: dead-zone radius, m;
 /// - `k_omega`: K_omega, 1/s.
-pub fn angular_velocity(alpha_rad: f64, beta_rad: f64, d_error_m: f64, r_dzone_m: f64, k_omega: f64) -> f64 {
+pub fn angular_velocity(
+    alpha_rad: f64,
+    beta_rad: f64,
+    d_error_m: f64,
+    r_dzone_m: f64,
+    k_omega: f64,
+) -> f64 {
     if d_error_m > r_dzone_m {
         k_omega * alpha_rad
     } else {

@@ -55,7 +55,10 @@ pub struct Assignment {
 
 /// The lowest bid (ties to the lower robot index) among robots that `eligible` allows;
 /// NaN costs never win.
-pub fn lowest_bid(bids: impl IntoIterator<Item = (usize, f64)>, eligible: impl Fn(usize) -> bool) -> Option<usize> {
+pub fn lowest_bid(
+    bids: impl IntoIterator<Item = (usize, f64)>,
+    eligible: impl Fn(usize) -> bool,
+) -> Option<usize> {
     bids.into_iter()
         .filter(|&(r, c)| !c.is_nan() && eligible(r))
         .min_by(|a, b| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0)))
@@ -65,7 +68,13 @@ pub fn lowest_bid(bids: impl IntoIterator<Item = (usize, f64)>, eligible: impl F
 impl Assignment {
     /// A new assignment, starting with the leader election.
     pub fn new(kind: ShapeKind, spacing_m: f64) -> Self {
-        Self { kind, spacing_m, shape: Shape::new(kind, 0, spacing_m), robot_of_fp: vec![], phase: Phase::ElectLeader }
+        Self {
+            kind,
+            spacing_m,
+            shape: Shape::new(kind, 0, spacing_m),
+            robot_of_fp: vec![],
+            phase: Phase::ElectLeader,
+        }
     }
 
     /// The FPs open for bids in this round.
@@ -103,7 +112,9 @@ impl Assignment {
 
     /// The LLs of `fp` that have robots: (robot, the FP's offset from it at full scale).
     pub fn lls_of(&self, fp: usize) -> Vec<(usize, DVec2)> {
-        let Some(spec) = self.shape.fps.get(fp) else { return vec![] };
+        let Some(spec) = self.shape.fps.get(fp) else {
+            return vec![];
+        };
         spec.lls
             .iter()
             .zip(&spec.offsets_m)
@@ -118,23 +129,40 @@ impl Assignment {
         match self.phase {
             Phase::Done => false,
             Phase::ElectLeader => {
-                let fl_bids: Vec<(usize, f64)> = bids.iter().filter(mine).filter(|b| b.fp == 0).map(|b| (b.robot, b.cost_m)).collect();
-                let Some(fl) = lowest_bid(fl_bids.iter().copied(), |_| true) else { return false };
+                let fl_bids: Vec<(usize, f64)> = bids
+                    .iter()
+                    .filter(mine)
+                    .filter(|b| b.fp == 0)
+                    .map(|b| (b.robot, b.cost_m))
+                    .collect();
+                let Some(fl) = lowest_bid(fl_bids.iter().copied(), |_| true) else {
+                    return false;
+                };
                 let mut robots: Vec<usize> = fl_bids.iter().map(|b| b.0).collect();
                 robots.sort_unstable();
                 robots.dedup();
                 self.shape = Shape::new(self.kind, robots.len(), self.spacing_m);
                 self.robot_of_fp = vec![None; robots.len()];
                 self.robot_of_fp[0] = Some(fl);
-                self.phase = if robots.len() == 1 { Phase::Done } else { Phase::Assigning };
+                self.phase = if robots.len() == 1 {
+                    Phase::Done
+                } else {
+                    Phase::Assigning
+                };
                 true
             }
             Phase::Assigning => {
                 let mut any = false;
                 for fp in self.open_fps() {
                     let taken = |r: usize| self.robot_of_fp.contains(&Some(r));
-                    let offers = bids.iter().filter(mine).filter(|b| b.fp == fp).map(|b| (b.robot, b.cost_m));
-                    let Some(winner) = lowest_bid(offers, |r| !taken(r)) else { break };
+                    let offers = bids
+                        .iter()
+                        .filter(mine)
+                        .filter(|b| b.fp == fp)
+                        .map(|b| (b.robot, b.cost_m));
+                    let Some(winner) = lowest_bid(offers, |r| !taken(r)) else {
+                        break;
+                    };
                     self.robot_of_fp[fp] = Some(winner);
                     any = true;
                 }
@@ -181,12 +209,19 @@ mod tests {
     use super::*;
 
     fn bid(robot: usize, fp: usize, cost_m: f64) -> Bid {
-        Bid { robot, shape: ShapeKind::Equilateral, fp, cost_m }
+        Bid {
+            robot,
+            shape: ShapeKind::Equilateral,
+            fp,
+            cost_m,
+        }
     }
 
     fn elected(n: usize, fl: usize) -> Assignment {
         let mut a = Assignment::new(ShapeKind::Equilateral, 0.36);
-        let bids: Vec<Bid> = (0..n).map(|r| bid(r, 0, if r == fl { 1.0 } else { 2.0 + r as f64 })).collect();
+        let bids: Vec<Bid> = (0..n)
+            .map(|r| bid(r, 0, if r == fl { 1.0 } else { 2.0 + r as f64 }))
+            .collect();
         assert!(a.resolve(&bids));
         a
     }
@@ -219,7 +254,10 @@ mod tests {
         let mut a = elected(3, 0);
         a.resolve(&[bid(2, 1, 0.1), bid(1, 1, 0.1)]);
         assert_eq!(a.robot_of_fp[1], Some(1));
-        assert_eq!(lowest_bid([(5, 1.0), (3, 1.0), (4, 1.0)], |_| true), Some(3));
+        assert_eq!(
+            lowest_bid([(5, 1.0), (3, 1.0), (4, 1.0)], |_| true),
+            Some(3)
+        );
     }
 
     #[test]
@@ -244,7 +282,14 @@ mod tests {
     fn several_fps_per_round_when_their_leaders_are_assigned() {
         // Line of 4 after FP1: FP2 needs FP1, FP3 needs FP2: one per round.
         let mut line = Assignment::new(ShapeKind::Line, 0.36);
-        line.resolve(&(0..4).map(|r| Bid { shape: ShapeKind::Line, ..bid(r, 0, r as f64) }).collect::<Vec<_>>());
+        line.resolve(
+            &(0..4)
+                .map(|r| Bid {
+                    shape: ShapeKind::Line,
+                    ..bid(r, 0, r as f64)
+                })
+                .collect::<Vec<_>>(),
+        );
         assert_eq!(line.open_fps(), vec![1]);
         // Equilateral of 6: FP1 first; then FP2 (LLs 0, 1); then FP3, FP4 (LLs in rows 0-1) and
         // FP5 (LLs 2, 4) must wait for FP4.

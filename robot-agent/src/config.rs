@@ -64,7 +64,11 @@ impl AgentConfig {
         }
         let half = omega_radps * self.wheel_base_m / 2.0;
         let fastest = (v_mps - half).abs().max((v_mps + half).abs());
-        let k = if fastest > self.max_wheel_speed_mps { self.max_wheel_speed_mps / fastest } else { 1.0 };
+        let k = if fastest > self.max_wheel_speed_mps {
+            self.max_wheel_speed_mps / fastest
+        } else {
+            1.0
+        };
         (v_mps * k, omega_radps * k)
     }
 }

@@ -43,7 +43,9 @@ pub fn body_to_formation(v_body: DVec2, rel_heading_rad: f64) -> DVec2 {
 /// The error to a FP from one LL: `ll_m` is where the LL is seen from the robot (formation
 /// frame), `offset_m` the FP's constraint from it at the current scale.
 pub fn fp_error(ll_m: DVec2, offset_m: DVec2) -> FpError {
-    FpError { to_fp_m: ll_m + offset_m }
+    FpError {
+        to_fp_m: ll_m + offset_m,
+    }
 }
 
 /// The cost (bid) for a FP from the LLs in sight: the mean d_error over them; `None` when no

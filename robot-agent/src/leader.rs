@@ -31,7 +31,13 @@ pub fn path(waypoints: &[DVec2], destination: DVec2) -> Vec<DVec2> {
 }
 
 /// The FL's command, (m/s, rad/s), and its updated progress. `path` has at least one point.
-pub fn leader_cmd(state: &mut LeaderState, pose: Pose, path: &[DVec2], speed_mps: f64, k_omega: f64) -> (f64, f64) {
+pub fn leader_cmd(
+    state: &mut LeaderState,
+    pose: Pose,
+    path: &[DVec2],
+    speed_mps: f64,
+    k_omega: f64,
+) -> (f64, f64) {
     let p = pose.p();
     let goal = *path.last().expect("a path has a point");
     if state.arrived || p.distance(goal) < ARRIVAL_M {
@@ -107,7 +113,13 @@ mod tests {
     fn turns_in_place_towards_a_target_behind() {
         let path = path(&[DVec2::ZERO], DVec2::new(4.0, 0.0));
         let mut s = LeaderState::default();
-        let (v, w) = leader_cmd(&mut s, Pose::new(1.0, 0.0, core::f64::consts::PI), &path, 0.07, 1.5);
+        let (v, w) = leader_cmd(
+            &mut s,
+            Pose::new(1.0, 0.0, core::f64::consts::PI),
+            &path,
+            0.07,
+            1.5,
+        );
         assert_eq!(v, 0.0);
         assert!(w.abs() > 1.0);
     }

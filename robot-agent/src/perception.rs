@@ -20,10 +20,13 @@ impl ScanView<'_> {
     /// The beam nearest to body-frame angle `a`, if the scan has beams.
     pub fn beam_at(&self, a: f64) -> Option<usize> {
         let n = self.ranges_m.len();
-        if n == 0 || !(self.angle_increment_rad > 0.0) {
+        let usable = self.angle_increment_rad.is_finite() && self.angle_increment_rad > 0.0;
+        if n == 0 || !usable {
             return None;
         }
-        let i = ((wrap_angle(a - self.angle_min_rad).rem_euclid(core::f64::consts::TAU)) / self.angle_increment_rad).round();
+        let i = ((wrap_angle(a - self.angle_min_rad).rem_euclid(core::f64::consts::TAU))
+            / self.angle_increment_rad)
+            .round();
         Some((i as usize) % n)
     }
 }
@@ -53,7 +56,14 @@ const LOS_SLACK_M: f64 = 0.03;
 
 /// The robots in sight of `own` (sorted by robot index): markers (world frame, `None` for
 /// missing) within `r_scan_m` whose beam in `scan` is not cut short by something nearer.
-pub fn sightings(me: usize, own: Pose, markers: &[Option<Pose>], scan: &ScanView, r_scan_m: f64, radius_m: f64) -> Vec<Sighting> {
+pub fn sightings(
+    me: usize,
+    own: Pose,
+    markers: &[Option<Pose>],
+    scan: &ScanView,
+    r_scan_m: f64,
+    radius_m: f64,
+) -> Vec<Sighting> {
     let mut out = Vec::new();
     for (j, m) in markers.iter().enumerate() {
         let Some(m) = m else { continue };
@@ -62,7 +72,8 @@ pub fn sightings(me: usize, own: Pose, markers: &[Option<Pose>], scan: &ScanView
         }
         let rel_m = own.to_body(m.p() - own.p());
         let range = rel_m.length();
-        if !(range <= r_scan_m) {
+        // NaN ranges fail this too.
+        if range.is_nan() || range > r_scan_m {
             continue;
         }
         let s = Sighting { robot: j, rel_m };
@@ -79,7 +90,8 @@ pub fn sightings(me: usize, own: Pose, markers: &[Option<Pose>], scan: &ScanView
 
 /// A marker as a pose, if it is valid and finite.
 pub fn marker_pose(x: f64, y: f64, yaw: f64, valid: bool) -> Option<Pose> {
-    (valid && x.is_finite() && y.is_finite() && yaw.is_finite()).then(|| Pose::new(x, y, wrap_angle(yaw)))
+    (valid && x.is_finite() && y.is_finite() && yaw.is_finite())
+        .then(|| Pose::new(x, y, wrap_angle(yaw)))
 }
 
 #[cfg(test)]
@@ -108,7 +120,11 @@ mod tests {
     fn robots_in_range_and_in_sight_are_seen_in_the_body_frame() {
         let r = [f32::INFINITY; 360];
         let own = Pose::new(1.0, 1.0, core::f64::consts::FRAC_PI_2);
-        let markers = [Some(own), Some(Pose::new(1.0, 1.5, 0.0)), Some(Pose::new(3.0, 1.0, 0.0))];
+        let markers = [
+            Some(own),
+            Some(Pose::new(1.0, 1.5, 0.0)),
+            Some(Pose::new(3.0, 1.0, 0.0)),
+        ];
         let seen = sightings(0, own, &markers, &scan(&r), 1.0, 0.06);
         assert_eq!(seen.len(), 1, "robot 2 is 2 m away, beyond R_scan");
         assert_eq!(seen[0].robot, 1);
@@ -121,7 +137,11 @@ mod tests {
     fn a_robot_behind_an_obstacle_is_not_seen() {
         let mut r = [f32::INFINITY; 360];
         let own = Pose::new(0.0, 0.0, 0.0);
-        let markers = [Some(own), Some(Pose::new(0.8, 0.0, 0.0)), Some(Pose::new(0.0, 0.8, 0.0))];
+        let markers = [
+            Some(own),
+            Some(Pose::new(0.8, 0.0, 0.0)),
+            Some(Pose::new(0.0, 0.8, 0.0)),
+        ];
         r[180] = 0.3; // a wall 0.3 m straight ahead
         r[270] = 0.74; // the beam to the left reaches robot 2's surface
         let seen = sightings(0, own, &markers, &scan(&r), 1.0, 0.06);

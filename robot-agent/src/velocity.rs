@@ -23,7 +23,14 @@
 /// - `beta_rad`: the formation's heading from the robot's heading, rad;
 /// - `v_ff_mps`: the formation's speed, m/s;
 /// - `k_v_mps`: K_V, m/s per decade; `e0_m`: the error where the logarithm bends, m.
-pub fn velocity(e_forward_m: f64, alpha_rad: f64, beta_rad: f64, v_ff_mps: f64, k_v_mps: f64, e0_m: f64) -> f64 {
+pub fn velocity(
+    e_forward_m: f64,
+    alpha_rad: f64,
+    beta_rad: f64,
+    v_ff_mps: f64,
+    k_v_mps: f64,
+    e0_m: f64,
+) -> f64 {
     let approach = k_v_mps * (1.0 + e_forward_m.abs() / e0_m).log10();
     v_ff_mps * beta_rad.cos() + approach * alpha_rad.cos()
 }

@@ -153,7 +153,10 @@ mod tests {
 
     #[test]
     fn segment_distance() {
-        let s = Segment { a: DVec2::new(0.0, 0.0), b: DVec2::new(2.0, 0.0) };
+        let s = Segment {
+            a: DVec2::new(0.0, 0.0),
+            b: DVec2::new(2.0, 0.0),
+        };
         assert!((s.distance(DVec2::new(1.0, 0.5)) - 0.5).abs() < 1e-12);
         assert!((s.distance(DVec2::new(3.0, 0.0)) - 1.0).abs() < 1e-12);
         assert!((s.distance(DVec2::new(-3.0, 4.0)) - 5.0).abs() < 1e-12);
@@ -163,7 +166,10 @@ mod tests {
     fn obstacle_distance_to_circle_surface() {
         let o = Obstacles {
             segments: vec![],
-            circles: vec![Circle { center: DVec2::new(1.0, 1.0), radius_m: 0.5 }],
+            circles: vec![Circle {
+                center: DVec2::new(1.0, 1.0),
+                radius_m: 0.5,
+            }],
         };
         assert!((o.distance(DVec2::new(1.0, 3.0)) - 1.5).abs() < 1e-12);
         let (q, d) = o.nearest(DVec2::new(1.0, 3.0)).unwrap();

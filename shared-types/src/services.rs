@@ -40,7 +40,9 @@ impl fmt::Display for OpenError {
         match self {
             OpenError::BadName(n) => write!(f, "invalid service or node name `{n}`"),
             OpenError::Node(r) => write!(f, "cannot create an iceoryx2 node: {r}"),
-            OpenError::Service { name, reason } => write!(f, "cannot open service `{name}`: {reason}"),
+            OpenError::Service { name, reason } => {
+                write!(f, "cannot open service `{name}`: {reason}")
+            }
         }
     }
 }
@@ -75,7 +77,10 @@ pub struct Run {
 
 impl Run {
     pub fn new(run_id: impl Into<String>, agents: usize) -> Self {
-        Self { run_id: run_id.into(), agents }
+        Self {
+            run_id: run_id.into(),
+            agents,
+        }
     }
 
     /// The full name of a service of this run.
@@ -113,10 +118,19 @@ impl Run {
             .history_size(0)
             .enable_safe_overflow(safe_overflow)
             .open_or_create()
-            .map_err(|e| OpenError::Service { name: self.name(suffix), reason: format!("{e:?}") })
+            .map_err(|e| OpenError::Service {
+                name: self.name(suffix),
+                reason: format!("{e:?}"),
+            })
     }
 
-    fn event(&self, node: &Node<Svc>, suffix: &str, notifiers: usize, listeners: usize) -> Result<Event, OpenError> {
+    fn event(
+        &self,
+        node: &Node<Svc>,
+        suffix: &str,
+        notifiers: usize,
+        listeners: usize,
+    ) -> Result<Event, OpenError> {
         let name = self.service_name(suffix)?;
         node.service_builder(&name)
             .event()
@@ -124,7 +138,10 @@ impl Run {
             .max_listeners(listeners)
             .max_nodes(self.max_nodes())
             .open_or_create()
-            .map_err(|e| OpenError::Service { name: self.name(suffix), reason: format!("{e:?}") })
+            .map_err(|e| OpenError::Service {
+                name: self.name(suffix),
+                reason: format!("{e:?}"),
+            })
     }
 
     /// `world/truth`: every robot's true state each step; world-sim waits rather than drop one.
@@ -174,6 +191,13 @@ impl Run {
 
     /// `agent/<i>/status`: telemetry to the launcher.
     pub fn status(&self, node: &Node<Svc>, robot: usize) -> Result<PubSub<Status>, OpenError> {
-        self.pubsub(node, &format!("agent/{robot}/status"), 1, 2, 4 * TRUTH_BUFFER, true)
+        self.pubsub(
+            node,
+            &format!("agent/{robot}/status"),
+            1,
+            2,
+            4 * TRUTH_BUFFER,
+            true,
+        )
     }
 }

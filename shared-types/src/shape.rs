@@ -99,7 +99,11 @@ fn ideal_positions(kind: ShapeKind, n: usize, s: f64) -> Vec<DVec2> {
     match kind {
         ShapeKind::Line => out.extend((0..n).map(|i| DVec2::new(-(i as f64) * s, 0.0))),
         ShapeKind::Equilateral | ShapeKind::Right => {
-            let h = if kind == ShapeKind::Equilateral { s * 3f64.sqrt() / 2.0 } else { s };
+            let h = if kind == ShapeKind::Equilateral {
+                s * 3f64.sqrt() / 2.0
+            } else {
+                s
+            };
             'rows: for r in 0.. {
                 for c in 0..=r {
                     if out.len() == n {

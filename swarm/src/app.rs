@@ -43,11 +43,19 @@ pub fn resolve(args: &RunArgs) -> Result<Scenario, ScenarioError> {
     };
     for k in &args.kill {
         let (robot, at_s) = parse_kill(k).map_err(|m| ScenarioError::new("", m))?;
-        s.events.push(EventSpec { kill: Some(robot), spawn: None, at_s });
+        s.events.push(EventSpec {
+            kill: Some(robot),
+            spawn: None,
+            at_s,
+        });
     }
     for p in &args.spawn {
         let (pose, at_s) = parse_spawn(p).map_err(|m| ScenarioError::new("", m))?;
-        s.events.push(EventSpec { kill: None, spawn: Some(pose), at_s });
+        s.events.push(EventSpec {
+            kill: None,
+            spawn: Some(pose),
+            at_s,
+        });
     }
     scenario::validate(&s)?;
     Ok(s)
@@ -61,7 +69,10 @@ fn run_command(args: RunArgs) -> i32 {
     if !s.events.is_empty() {
         return user_error("failure injection (--kill, --spawn, [[events]]) is not available yet");
     }
-    let out_dir = args.out.clone().unwrap_or_else(|| PathBuf::from("swarm-out").join(format!("{}-{}", s.name, s.seed)));
+    let out_dir = args
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("swarm-out").join(format!("{}-{}", s.name, s.seed)));
     let opts = RunOptions {
         out_dir,
         progress: !args.quiet && std::io::stderr().is_terminal(),

@@ -4,7 +4,11 @@ use clap::{Parser, Subcommand};
 use std::path::PathBuf;
 
 #[derive(Parser, Debug)]
-#[command(name = "swarm", version, about = "Leader-follower formations of robot-agent processes over iceoryx2: run, check.")]
+#[command(
+    name = "swarm",
+    version,
+    about = "Leader-follower formations of robot-agent processes over iceoryx2: run, check."
+)]
 pub struct Cli {
     #[command(subcommand)]
     pub command: Command,
@@ -53,16 +57,29 @@ pub struct RunArgs {
 
 /// `ROBOT@SECONDS` as (robot, seconds).
 pub fn parse_kill(s: &str) -> Result<(usize, f64), String> {
-    let (r, t) = s.split_once('@').ok_or_else(|| format!("--kill `{s}`: expected ROBOT@SECONDS, e.g. 2@20"))?;
-    let robot = r.trim().parse().map_err(|_| format!("--kill `{s}`: `{r}` is not a robot index"))?;
+    let (r, t) = s
+        .split_once('@')
+        .ok_or_else(|| format!("--kill `{s}`: expected ROBOT@SECONDS, e.g. 2@20"))?;
+    let robot = r
+        .trim()
+        .parse()
+        .map_err(|_| format!("--kill `{s}`: `{r}` is not a robot index"))?;
     Ok((robot, parse_time(s, "--kill", t)?))
 }
 
 /// `X,Y,YAW@SECONDS` as ([x, y, yaw], seconds).
 pub fn parse_spawn(s: &str) -> Result<([f64; 3], f64), String> {
-    let (p, t) = s.split_once('@').ok_or_else(|| format!("--spawn `{s}`: expected X,Y,YAW@SECONDS, e.g. -1.0,0.5,0.0@20"))?;
-    let v: Vec<f64> = p.split(',').map(|x| x.trim().parse::<f64>()).collect::<Result<_, _>>().map_err(|_| format!("--spawn `{s}`: `{p}` is not three numbers X,Y,YAW"))?;
-    let pose: [f64; 3] = v.try_into().map_err(|_| format!("--spawn `{s}`: expected three numbers X,Y,YAW"))?;
+    let (p, t) = s
+        .split_once('@')
+        .ok_or_else(|| format!("--spawn `{s}`: expected X,Y,YAW@SECONDS, e.g. -1.0,0.5,0.0@20"))?;
+    let v: Vec<f64> = p
+        .split(',')
+        .map(|x| x.trim().parse::<f64>())
+        .collect::<Result<_, _>>()
+        .map_err(|_| format!("--spawn `{s}`: `{p}` is not three numbers X,Y,YAW"))?;
+    let pose: [f64; 3] = v
+        .try_into()
+        .map_err(|_| format!("--spawn `{s}`: expected three numbers X,Y,YAW"))?;
     if pose.iter().any(|c| !c.is_finite()) {
         return Err(format!("--spawn `{s}`: the pose must be finite"));
     }
@@ -72,7 +89,9 @@ pub fn parse_spawn(s: &str) -> Result<([f64; 3], f64), String> {
 fn parse_time(s: &str, flag: &str, t: &str) -> Result<f64, String> {
     match t.trim().parse::<f64>() {
         Ok(v) if v.is_finite() && v >= 0.0 => Ok(v),
-        _ => Err(format!("{flag} `{s}`: `{t}` is not a time in seconds (a number >= 0)")),
+        _ => Err(format!(
+            "{flag} `{s}`: `{t}` is not a time in seconds (a number >= 0)"
+        )),
     }
 }
 

@@ -16,8 +16,14 @@ pub enum LaunchError {
 impl std::fmt::Display for LaunchError {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
-            LaunchError::Missing(p) => write!(f, "cannot find {} (build the workspace: cargo build --release)", p.display()),
-            LaunchError::Spawn { binary, reason } => write!(f, "cannot start {}: {reason}", binary.display()),
+            LaunchError::Missing(p) => write!(
+                f,
+                "cannot find {} (build the workspace: cargo build --release)",
+                p.display()
+            ),
+            LaunchError::Spawn { binary, reason } => {
+                write!(f, "cannot start {}: {reason}", binary.display())
+            }
         }
     }
 }
@@ -29,7 +35,10 @@ pub fn bin_dir() -> PathBuf {
     if let Some(d) = std::env::var_os("SWARM_BIN_DIR") {
         return PathBuf::from(d);
     }
-    std::env::current_exe().ok().and_then(|p| p.parent().map(Path::to_path_buf)).unwrap_or_else(|| PathBuf::from("."))
+    std::env::current_exe()
+        .ok()
+        .and_then(|p| p.parent().map(Path::to_path_buf))
+        .unwrap_or_else(|| PathBuf::from("."))
 }
 
 /// Starts `binary` from `dir` with `args`. The child gets SIGTERM if the launcher dies, so a
@@ -40,7 +49,10 @@ pub fn spawn(dir: &Path, binary: &str, args: &[String]) -> Result<Child, LaunchE
         return Err(LaunchError::Missing(path));
     }
     let mut cmd = Command::new(&path);
-    cmd.args(args).stdin(Stdio::null()).stdout(Stdio::null()).stderr(Stdio::inherit());
+    cmd.args(args)
+        .stdin(Stdio::null())
+        .stdout(Stdio::null())
+        .stderr(Stdio::inherit());
     #[cfg(target_os = "linux")]
     unsafe {
         use std::os::unix::process::CommandExt;
@@ -57,7 +69,10 @@ pub fn spawn(dir: &Path, binary: &str, args: &[String]) -> Result<Child, LaunchE
             Ok(())
         });
     }
-    cmd.spawn().map_err(|e| LaunchError::Spawn { binary: path, reason: e.to_string() })
+    cmd.spawn().map_err(|e| LaunchError::Spawn {
+        binary: path,
+        reason: e.to_string(),
+    })
 }
 
 /// Sends `signal` to a child that has not been reaped.

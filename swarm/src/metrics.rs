@@ -5,7 +5,9 @@ use glam::DVec2;
 use serde_json::{json, Map, Value};
 use shared_types::geometry::Obstacles;
 use shared_types::msg::agent_to_launcher::{Status, NONE};
-use shared_types::msg::world_to_observers::{RobotTruth, CONTACT_OBSTACLE, CONTACT_ROBOT, SLOT_ACTIVE, SLOT_EMPTY};
+use shared_types::msg::world_to_observers::{
+    RobotTruth, CONTACT_OBSTACLE, CONTACT_ROBOT, SLOT_ACTIVE, SLOT_EMPTY,
+};
 use shared_types::scenario::Scenario;
 use shared_types::shape::{fp_from_lls, ShapeKind};
 
@@ -35,6 +37,16 @@ fn event(t_s: f64, kind: &'static str, detail: Value) -> Event {
         _ => Map::new(),
     };
     Event { t_s, kind, detail }
+}
+
+/// The formation at one moment.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Snapshot {
+    pub t_s: f64,
+    /// Every robot's position, m.
+    pub positions: Vec<DVec2>,
+    /// (follower, LL) links, by robot.
+    pub links: Vec<(usize, usize)>,
 }
 
 /// Running measurements of one run.
@@ -69,8 +81,8 @@ pub struct Metrics {
     pub fl: Option<usize>,
     /// Every robot's positions every few steps, m.
     pub traces: Vec<Vec<DVec2>>,
-    /// Formation snapshots: (t_s, every robot's position, follower-to-LL links by robot).
-    pub snapshots: Vec<(f64, Vec<DVec2>, Vec<(usize, usize)>)>,
+    /// The formation at regular moments.
+    pub snapshots: Vec<Snapshot>,
     snapshot_every_steps: u64,
     /// Mean FP deviation over the followers at the last step, m (for the progress line).
     pub mean_now_m: f64,
@@ -123,7 +135,10 @@ impl Metrics {
 
     /// Whether the run is over: the FL arrived and the formation settled (or had long enough).
     pub fn finished(&self) -> bool {
-        self.settled || self.arrived_s.is_some_and(|a| self.sim_time_s - a >= SETTLE_LIMIT_S)
+        self.settled
+            || self
+                .arrived_s
+                .is_some_and(|a| self.sim_time_s - a >= SETTLE_LIMIT_S)
     }
 
     /// The FL reached the destination and no follower is lost.
@@ -132,7 +147,13 @@ impl Metrics {
     }
 
     /// Takes step `step`: the true state at the step and each agent's status for it.
-    pub fn observe(&mut self, step: u64, t_s: f64, robots: &[RobotTruth], statuses: &[Option<Status>]) {
+    pub fn observe(
+        &mut self,
+        step: u64,
+        t_s: f64,
+        robots: &[RobotTruth],
+        statuses: &[Option<Status>],
+    ) {
         self.steps = step + 1;
         self.sim_time_s = t_s;
         let n = robots.len();
@@ -147,42 +168,73 @@ impl Metrics {
         for (i, r) in robots.iter().enumerate().filter(|(i, _)| present(*i)) {
             if r.new_contact & CONTACT_OBSTACLE != 0 {
                 self.collisions += 1;
-                self.events.push(event(t_s, "collision", json!({"robot": i, "with": "obstacle"})));
+                self.events.push(event(
+                    t_s,
+                    "collision",
+                    json!({"robot": i, "with": "obstacle"}),
+                ));
             }
             if r.new_contact & CONTACT_ROBOT != 0 {
                 self.collisions += 1;
-                self.events.push(event(t_s, "collision", json!({"robot": i, "with": "robot"})));
+                self.events.push(event(
+                    t_s,
+                    "collision",
+                    json!({"robot": i, "with": "robot"}),
+                ));
             }
             for j in 0..i {
                 if present(j) {
                     let d = pos[i].distance(pos[j]);
-                    self.min_robot_distance_m = Some(self.min_robot_distance_m.map_or(d, |m| m.min(d)));
+                    self.min_robot_distance_m =
+                        Some(self.min_robot_distance_m.map_or(d, |m| m.min(d)));
                 }
             }
             let centre = self.obstacles.distance(pos[i]);
             if centre.is_finite() {
+                // Contacts are resolved to exactly the radius; keep round-off out of the report.
                 let c = centre - self.radius_m;
-                self.min_obstacle_clearance_m = Some(self.min_obstacle_clearance_m.map_or(c, |m| m.min(c)));
+                let c = if c > -1e-9 { c.max(0.0) } else { c };
+                self.min_obstacle_clearance_m =
+                    Some(self.min_obstacle_clearance_m.map_or(c, |m| m.min(c)));
                 if centre <= self.r_scan_m {
                     self.last_obstacle_seen_s = Some(t_s);
                 }
             }
-            if step % TRACE_EVERY == 0 {
+            if step.is_multiple_of(TRACE_EVERY) {
                 self.traces[i].push(pos[i]);
             }
         }
 
         // The assignment as the agents report it.
-        let status_of = |i: usize| statuses.get(i).copied().flatten().filter(|_| robots[i].slot == SLOT_ACTIVE);
+        let status_of = |i: usize| {
+            statuses
+                .get(i)
+                .copied()
+                .flatten()
+                .filter(|_| robots[i].slot == SLOT_ACTIVE)
+        };
         let active: Vec<usize> = (0..n).filter(|&i| robots[i].slot == SLOT_ACTIVE).collect();
-        let all_assigned = !active.is_empty() && active.iter().all(|&i| status_of(i).is_some_and(|s| s.fp != NONE));
-        let fl = active.iter().copied().find(|&i| status_of(i).is_some_and(|s| s.fp == 0));
+        let all_assigned = !active.is_empty()
+            && active
+                .iter()
+                .all(|&i| status_of(i).is_some_and(|s| s.fp != NONE));
+        let fl = active
+            .iter()
+            .copied()
+            .find(|&i| status_of(i).is_some_and(|s| s.fp == 0));
         self.fl = fl.or(self.fl);
         if all_assigned {
-            let now: Vec<(u16, u16, u32)> = active.iter().filter_map(|&i| status_of(i).map(|s| (i as u16, s.fp, s.epoch))).collect();
+            let now: Vec<(u16, u16, u32)> = active
+                .iter()
+                .filter_map(|&i| status_of(i).map(|s| (i as u16, s.fp, s.epoch)))
+                .collect();
             if now != self.last_assignment {
-                let fps: Map<String, Value> = now.iter().map(|(r, fp, _)| (r.to_string(), json!(fp))).collect();
-                self.events.push(event(t_s, "assigned", json!({"fp_of_robot": fps})));
+                let fps: Map<String, Value> = now
+                    .iter()
+                    .map(|(r, fp, _)| (r.to_string(), json!(fp)))
+                    .collect();
+                self.events
+                    .push(event(t_s, "assigned", json!({"fp_of_robot": fps})));
                 self.last_assignment = now;
             }
             self.first_assigned_s.get_or_insert(t_s);
@@ -199,17 +251,29 @@ impl Metrics {
             let Some(s) = status_of(i) else { continue };
             if s.lost != 0 && !self.lost[i] {
                 self.broken = true;
-                self.events.push(event(t_s, "broken", json!({"robot": i, "fp": s.fp})));
+                self.events
+                    .push(event(t_s, "broken", json!({"robot": i, "fp": s.fp})));
             }
             self.lost[i] = s.lost != 0;
             if s.fp == NONE || s.fp == 0 {
                 continue;
             }
-            let (Some(heading), true) = (heading, self.first_assigned_s.is_some()) else { continue };
+            let (Some(heading), true) = (heading, self.first_assigned_s.is_some()) else {
+                continue;
+            };
             let k = (s.ll_count as usize).min(2);
-            let lls: Vec<DVec2> = s.lls[..k].iter().filter(|&&l| (l as usize) < n).map(|&l| pos[l as usize]).collect();
-            let offsets: Vec<DVec2> = s.offsets_m[..k].iter().map(|o| DVec2::new(o[0], o[1])).collect();
-            let Some(fp) = fp_from_lls(&lls, &offsets, heading, 1.0) else { continue };
+            let lls: Vec<DVec2> = s.lls[..k]
+                .iter()
+                .filter(|&&l| (l as usize) < n)
+                .map(|&l| pos[l as usize])
+                .collect();
+            let offsets: Vec<DVec2> = s.offsets_m[..k]
+                .iter()
+                .map(|o| DVec2::new(o[0], o[1]))
+                .collect();
+            let Some(fp) = fp_from_lls(&lls, &offsets, heading, 1.0) else {
+                continue;
+            };
             let dev = pos[i].distance(fp);
             self.dev_sum += dev;
             self.dev_count += 1;
@@ -222,8 +286,12 @@ impl Metrics {
             all_in_place &= full_start_shape;
         }
         self.lost_now = active.iter().filter(|&&i| self.lost[i]).count();
-        self.mean_now_m = if step_n > 0 { step_sum / step_n as f64 } else { 0.0 };
-        if step % TRACE_EVERY == 0 && step_n > 0 {
+        self.mean_now_m = if step_n > 0 {
+            step_sum / step_n as f64
+        } else {
+            0.0
+        };
+        if step.is_multiple_of(TRACE_EVERY) && step_n > 0 {
             self.series.push((t_s, self.mean_now_m, step_max));
         }
         let in_place = all_assigned && all_in_place;
@@ -251,13 +319,22 @@ impl Metrics {
             self.settled_since_s = None;
         }
 
-        if step % self.snapshot_every_steps == 0 && all_assigned {
+        if step.is_multiple_of(self.snapshot_every_steps) && all_assigned {
             let links = active
                 .iter()
                 .filter_map(|&i| status_of(i).map(|s| (i, s)))
-                .flat_map(|(i, s)| s.lls[..(s.ll_count as usize).min(2)].iter().map(move |&l| (i, l as usize)).collect::<Vec<_>>())
+                .flat_map(|(i, s)| {
+                    s.lls[..(s.ll_count as usize).min(2)]
+                        .iter()
+                        .map(move |&l| (i, l as usize))
+                        .collect::<Vec<_>>()
+                })
                 .collect();
-            self.snapshots.push((t_s, pos.clone(), links));
+            self.snapshots.push(Snapshot {
+                t_s,
+                positions: pos.clone(),
+                links,
+            });
         }
     }
 

@@ -71,7 +71,9 @@ pub struct RunOutcome {
 
 /// A run id unique on this machine: the launcher's pid and the time.
 pub fn new_run_id() -> String {
-    let nanos = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(0, |d| d.as_nanos());
+    let nanos = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_nanos());
     format!("{}-{:x}", std::process::id(), nanos & 0xffff_ffff_ffff)
 }
 
@@ -81,24 +83,42 @@ const STARTUP_LIMIT: Duration = Duration::from_secs(30);
 const POLL: Duration = Duration::from_millis(100);
 
 fn port_error(e: &dyn core::fmt::Debug) -> OpenError {
-    OpenError::Service { name: "launcher ports".into(), reason: format!("{e:?}") }
+    OpenError::Service {
+        name: "launcher ports".into(),
+        reason: format!("{e:?}"),
+    }
 }
 
 /// Runs `s` to its end and writes the report.
 pub fn run(s: &Scenario, opts: &RunOptions) -> Result<RunOutcome, RunError> {
     let wall = Instant::now();
-    std::fs::create_dir_all(&opts.out_dir).map_err(|e| RunError::Io(format!("cannot create {}: {e}", opts.out_dir.display())))?;
+    std::fs::create_dir_all(&opts.out_dir)
+        .map_err(|e| RunError::Io(format!("cannot create {}: {e}", opts.out_dir.display())))?;
     let scenario_path = opts.out_dir.join("scenario.toml");
-    std::fs::write(&scenario_path, s.to_toml()).map_err(|e| RunError::Io(format!("cannot write {}: {e}", scenario_path.display())))?;
+    std::fs::write(&scenario_path, s.to_toml())
+        .map_err(|e| RunError::Io(format!("cannot write {}: {e}", scenario_path.display())))?;
 
     let run = Run::new(&opts.run_id, s.capacity());
     let node = create_node(&opts.run_id, "launcher")?;
     // Whatever a killed run left behind goes now, before this run opens its services.
     node.try_cleanup_dead_nodes();
-    let truth = run.truth(&node)?.subscriber_builder().create().map_err(|e| port_error(&e))?;
-    let truth_event = run.truth_event(&node)?.listener_builder().create().map_err(|e| port_error(&e))?;
+    let truth = run
+        .truth(&node)?
+        .subscriber_builder()
+        .create()
+        .map_err(|e| port_error(&e))?;
+    let truth_event = run
+        .truth_event(&node)?
+        .listener_builder()
+        .create()
+        .map_err(|e| port_error(&e))?;
     let statuses = (0..run.agents)
-        .map(|i| run.status(&node, i)?.subscriber_builder().create().map_err(|e| port_error(&e)))
+        .map(|i| {
+            run.status(&node, i)?
+                .subscriber_builder()
+                .create()
+                .map_err(|e| port_error(&e))
+        })
         .collect::<Result<Vec<_>, _>>()?;
 
     let mut children = Children::start(s, opts, &scenario_path)?;
@@ -143,10 +163,18 @@ pub fn run(s: &Scenario, opts: &RunOptions) -> Result<RunOutcome, RunError> {
                 }
             }
             let n = (t.count as usize).min(t.robots.len());
-            metrics.observe(t.step, t.t_s, &t.robots[..n], &current[..n.min(current.len())]);
-            if t.step % 25 == 0 {
+            metrics.observe(
+                t.step,
+                t.t_s,
+                &t.robots[..n],
+                &current[..n.min(current.len())],
+            );
+            if t.step.is_multiple_of(25) {
                 bar.set_position(t.step);
-                bar.set_message(format!("t {:.0} s, FP deviation {:.3} m, collisions {}", t.t_s, metrics.mean_now_m, metrics.collisions));
+                bar.set_message(format!(
+                    "t {:.0} s, FP deviation {:.3} m, collisions {}",
+                    t.t_s, metrics.mean_now_m, metrics.collisions
+                ));
             }
             if metrics.finished() {
                 break 'run "settled".into();
@@ -159,14 +187,19 @@ pub fn run(s: &Scenario, opts: &RunOptions) -> Result<RunOutcome, RunError> {
             if !seen_any {
                 children.stop();
                 bar.finish_and_clear();
-                return Err(RunError::Process(format!("{who} exited before the run started")));
+                return Err(RunError::Process(format!(
+                    "{who} exited before the run started"
+                )));
             }
             break format!("{who} exited");
         }
         if !seen_any && started.elapsed() > STARTUP_LIMIT {
             children.stop();
             bar.finish_and_clear();
-            return Err(RunError::Process(format!("world-sim published no step within {} s", STARTUP_LIMIT.as_secs())));
+            return Err(RunError::Process(format!(
+                "world-sim published no step within {} s",
+                STARTUP_LIMIT.as_secs()
+            )));
         }
     };
     children.stop();
@@ -176,19 +209,35 @@ pub fn run(s: &Scenario, opts: &RunOptions) -> Result<RunOutcome, RunError> {
     drop(truth_event);
     node.try_cleanup_dead_nodes();
 
-    let facts = RunFacts { scenario: s, wall_time_s: wall.elapsed().as_secs_f64(), ended_by: &ended_by };
+    let facts = RunFacts {
+        scenario: s,
+        wall_time_s: wall.elapsed().as_secs_f64(),
+        ended_by: &ended_by,
+    };
     let rep = report(&metrics, &facts);
     let report_path = opts.out_dir.join("report.json");
     let svg_path = opts.out_dir.join("trajectory.svg");
     let text = serde_json::to_string_pretty(&rep).expect("a report always serialises");
-    std::fs::write(&report_path, text + "\n").map_err(|e| RunError::Io(format!("cannot write {}: {e}", report_path.display())))?;
+    std::fs::write(&report_path, text + "\n")
+        .map_err(|e| RunError::Io(format!("cannot write {}: {e}", report_path.display())))?;
     let csv: String = std::iter::once("t_s,mean_fp_deviation_m,max_fp_deviation_m\n".to_string())
-        .chain(metrics.series.iter().map(|(t, mean, max)| format!("{t:.2},{mean:.6},{max:.6}\n")))
+        .chain(
+            metrics
+                .series
+                .iter()
+                .map(|(t, mean, max)| format!("{t:.2},{mean:.6},{max:.6}\n")),
+        )
         .collect();
     let csv_path = opts.out_dir.join("deviation.csv");
-    std::fs::write(&csv_path, csv).map_err(|e| RunError::Io(format!("cannot write {}: {e}", csv_path.display())))?;
-    std::fs::write(&svg_path, trajectory_svg(s, &metrics)).map_err(|e| RunError::Io(format!("cannot write {}: {e}", svg_path.display())))?;
-    Ok(RunOutcome { report: rep, report_path, svg_path })
+    std::fs::write(&csv_path, csv)
+        .map_err(|e| RunError::Io(format!("cannot write {}: {e}", csv_path.display())))?;
+    std::fs::write(&svg_path, trajectory_svg(s, &metrics))
+        .map_err(|e| RunError::Io(format!("cannot write {}: {e}", svg_path.display())))?;
+    Ok(RunOutcome {
+        report: rep,
+        report_path,
+        svg_path,
+    })
 }
 
 fn progress_bar(s: &Scenario, show: bool) -> ProgressBar {
@@ -196,7 +245,10 @@ fn progress_bar(s: &Scenario, show: bool) -> ProgressBar {
         return ProgressBar::hidden();
     }
     let bar = ProgressBar::new(s.max_steps());
-    bar.set_style(ProgressStyle::with_template("{spinner} [{elapsed_precise}] {bar:30} {msg}").expect("valid template"));
+    bar.set_style(
+        ProgressStyle::with_template("{spinner} [{elapsed_precise}] {bar:30} {msg}")
+            .expect("valid template"),
+    );
     bar
 }
 
@@ -208,10 +260,22 @@ struct Children {
 
 impl Children {
     fn start(s: &Scenario, opts: &RunOptions, scenario_path: &Path) -> Result<Self, RunError> {
-        let common = ["--run-id".to_string(), opts.run_id.clone(), "--scenario".into(), scenario_path.display().to_string()];
-        let mut list = vec![("world-sim".to_string(), "world-sim", vec![]), ("tracker-emulator".into(), "tracker-emulator", vec![])];
+        let common = [
+            "--run-id".to_string(),
+            opts.run_id.clone(),
+            "--scenario".into(),
+            scenario_path.display().to_string(),
+        ];
+        let mut list = vec![
+            ("world-sim".to_string(), "world-sim", vec![]),
+            ("tracker-emulator".into(), "tracker-emulator", vec![]),
+        ];
         for i in 0..s.robot_count() {
-            list.push((format!("robot-agent {i}"), "robot-agent", vec!["--robot".to_string(), i.to_string()]));
+            list.push((
+                format!("robot-agent {i}"),
+                "robot-agent",
+                vec!["--robot".to_string(), i.to_string()],
+            ));
         }
         let mut me = Children { procs: vec![] };
         for (name, bin, extra) in list {
@@ -229,7 +293,9 @@ impl Children {
 
     /// The first process that has exited on its own, if any.
     fn exited(&mut self) -> Option<String> {
-        self.procs.iter_mut().find_map(|(n, c)| (!matches!(c.try_wait(), Ok(None))).then(|| n.clone()))
+        self.procs
+            .iter_mut()
+            .find_map(|(n, c)| (!matches!(c.try_wait(), Ok(None))).then(|| n.clone()))
     }
 
     fn stop(&mut self) {

@@ -8,7 +8,9 @@ use std::fmt::Write;
 
 const WIDTH_PX: f64 = 1200.0;
 const MARGIN_M: f64 = 0.3;
-const COLOURS: [&str; 8] = ["#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b", "#e377c2", "#17becf"];
+const COLOURS: [&str; 8] = [
+    "#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b", "#e377c2", "#17becf",
+];
 
 struct View {
     lo: DVec2,
@@ -49,45 +51,117 @@ pub fn trajectory_svg(s: &Scenario, m: &Metrics) -> String {
     let hi = hi + DVec2::splat(MARGIN_M);
     let span = (hi - lo).max(DVec2::splat(0.5));
     let scale = WIDTH_PX / span.x;
-    let v = View { lo, scale, height_px: span.y * scale };
+    let v = View {
+        lo,
+        scale,
+        height_px: span.y * scale,
+    };
     let mut o = String::new();
     let _ = writeln!(
         o,
         r#"<svg xmlns="http://www.w3.org/2000/svg" width="{:.0}" height="{:.0}" viewBox="0 0 {:.0} {:.0}" font-family="sans-serif" font-size="12">"#,
-        WIDTH_PX, v.height_px + 40.0, WIDTH_PX, v.height_px + 40.0
+        WIDTH_PX,
+        v.height_px + 40.0,
+        WIDTH_PX,
+        v.height_px + 40.0
     );
     let _ = writeln!(o, r#"<rect width="100%" height="100%" fill="white"/>"#);
     // A 1 m grid.
-    let (x0, x1, y0, y1) = (lo.x.ceil() as i64, hi.x.floor() as i64, lo.y.ceil() as i64, hi.y.floor() as i64);
+    let (x0, x1, y0, y1) = (
+        lo.x.ceil() as i64,
+        hi.x.floor() as i64,
+        lo.y.ceil() as i64,
+        hi.y.floor() as i64,
+    );
     for gx in x0..=x1 {
         let (a, b) = (DVec2::new(gx as f64, lo.y), DVec2::new(gx as f64, hi.y));
-        let _ = writeln!(o, r##"<line x1="{:.1}" y1="{:.1}" x2="{:.1}" y2="{:.1}" stroke="#eee"/><text x="{:.1}" y="{:.1}" fill="#999">{gx} m</text>"##, v.x(a), v.y(a), v.x(b), v.y(b), v.x(a) + 2.0, v.y(a) - 2.0);
+        let _ = writeln!(
+            o,
+            r##"<line x1="{:.1}" y1="{:.1}" x2="{:.1}" y2="{:.1}" stroke="#eee"/><text x="{:.1}" y="{:.1}" fill="#999">{gx} m</text>"##,
+            v.x(a),
+            v.y(a),
+            v.x(b),
+            v.y(b),
+            v.x(a) + 2.0,
+            v.y(a) - 2.0
+        );
     }
     for gy in y0..=y1 {
         let (a, b) = (DVec2::new(lo.x, gy as f64), DVec2::new(hi.x, gy as f64));
-        let _ = writeln!(o, r##"<line x1="{:.1}" y1="{:.1}" x2="{:.1}" y2="{:.1}" stroke="#eee"/>"##, v.x(a), v.y(a), v.x(b), v.y(b));
+        let _ = writeln!(
+            o,
+            r##"<line x1="{:.1}" y1="{:.1}" x2="{:.1}" y2="{:.1}" stroke="#eee"/>"##,
+            v.x(a),
+            v.y(a),
+            v.x(b),
+            v.y(b)
+        );
     }
     for seg in &obstacles.segments {
-        let _ = writeln!(o, r##"<line x1="{:.1}" y1="{:.1}" x2="{:.1}" y2="{:.1}" stroke="#333" stroke-width="3"/>"##, v.x(seg.a), v.y(seg.a), v.x(seg.b), v.y(seg.b));
+        let _ = writeln!(
+            o,
+            r##"<line x1="{:.1}" y1="{:.1}" x2="{:.1}" y2="{:.1}" stroke="#333" stroke-width="3"/>"##,
+            v.x(seg.a),
+            v.y(seg.a),
+            v.x(seg.b),
+            v.y(seg.b)
+        );
     }
     for c in &obstacles.circles {
-        let _ = writeln!(o, r##"<circle cx="{:.1}" cy="{:.1}" r="{:.1}" fill="#999" stroke="#333"/>"##, v.x(c.center), v.y(c.center), c.radius_m * scale);
+        let _ = writeln!(
+            o,
+            r##"<circle cx="{:.1}" cy="{:.1}" r="{:.1}" fill="#999" stroke="#333"/>"##,
+            v.x(c.center),
+            v.y(c.center),
+            c.radius_m * scale
+        );
     }
     let wp: Vec<String> = s.waypoints().iter().map(|&p| v.pt(p)).collect();
-    let _ = writeln!(o, r##"<polyline points="{}" fill="none" stroke="#aaa" stroke-dasharray="6 4"/>"##, wp.join(" "));
+    let _ = writeln!(
+        o,
+        r##"<polyline points="{}" fill="none" stroke="#aaa" stroke-dasharray="6 4"/>"##,
+        wp.join(" ")
+    );
     let d = s.destination();
-    let _ = writeln!(o, r##"<circle cx="{:.1}" cy="{:.1}" r="6" fill="none" stroke="#000"/><text x="{:.1}" y="{:.1}">destination</text>"##, v.x(d), v.y(d), v.x(d) + 8.0, v.y(d) - 8.0);
-    for (t, pos, links) in &m.snapshots {
-        for &(i, l) in links {
+    let _ = writeln!(
+        o,
+        r##"<circle cx="{:.1}" cy="{:.1}" r="6" fill="none" stroke="#000"/><text x="{:.1}" y="{:.1}">destination</text>"##,
+        v.x(d),
+        v.y(d),
+        v.x(d) + 8.0,
+        v.y(d) - 8.0
+    );
+    for snap in &m.snapshots {
+        let (t, pos) = (snap.t_s, &snap.positions);
+        for &(i, l) in &snap.links {
             if let (Some(a), Some(b)) = (pos.get(i), pos.get(l)) {
-                let _ = writeln!(o, r##"<line x1="{:.1}" y1="{:.1}" x2="{:.1}" y2="{:.1}" stroke="#bbb"/>"##, v.x(*a), v.y(*a), v.x(*b), v.y(*b));
+                let _ = writeln!(
+                    o,
+                    r##"<line x1="{:.1}" y1="{:.1}" x2="{:.1}" y2="{:.1}" stroke="#bbb"/>"##,
+                    v.x(*a),
+                    v.y(*a),
+                    v.x(*b),
+                    v.y(*b)
+                );
             }
         }
         for (i, p) in pos.iter().enumerate() {
-            let _ = writeln!(o, r##"<circle cx="{:.1}" cy="{:.1}" r="{:.1}" fill="none" stroke="{}" opacity="0.6"/>"##, v.x(*p), v.y(*p), robot_r * scale, COLOURS[i % COLOURS.len()]);
+            let _ = writeln!(
+                o,
+                r##"<circle cx="{:.1}" cy="{:.1}" r="{:.1}" fill="none" stroke="{}" opacity="0.6"/>"##,
+                v.x(*p),
+                v.y(*p),
+                robot_r * scale,
+                COLOURS[i % COLOURS.len()]
+            );
         }
         if let Some(p) = pos.first() {
-            let _ = writeln!(o, r##"<text x="{:.1}" y="{:.1}" fill="#777">{t:.0} s</text>"##, v.x(*p), v.y(*p) + robot_r * scale + 14.0);
+            let _ = writeln!(
+                o,
+                r##"<text x="{:.1}" y="{:.1}" fill="#777">{t:.0} s</text>"##,
+                v.x(*p),
+                v.y(*p) + robot_r * scale + 14.0
+            );
         }
     }
     for (i, trace) in m.traces.iter().enumerate() {
@@ -96,21 +170,43 @@ pub fn trajectory_svg(s: &Scenario, m: &Metrics) -> String {
         }
         let pts: Vec<String> = trace.iter().map(|&p| v.pt(p)).collect();
         let c = COLOURS[i % COLOURS.len()];
-        let _ = writeln!(o, r#"<polyline points="{}" fill="none" stroke="{c}" stroke-width="1.5"/>"#, pts.join(" "));
+        let _ = writeln!(
+            o,
+            r#"<polyline points="{}" fill="none" stroke="{c}" stroke-width="1.5"/>"#,
+            pts.join(" ")
+        );
         let start = trace[0];
-        let _ = writeln!(o, r#"<text x="{:.1}" y="{:.1}" fill="{c}">{i}</text>"#, v.x(start) - 14.0, v.y(start) + 4.0);
+        let _ = writeln!(
+            o,
+            r#"<text x="{:.1}" y="{:.1}" fill="{c}">{i}</text>"#,
+            v.x(start) - 14.0,
+            v.y(start) + 4.0
+        );
     }
     for e in &m.events {
-        let Some(robot) = e.detail.get("robot").and_then(|r| r.as_u64()) else { continue };
-        let Some(trace) = m.traces.get(robot as usize) else { continue };
-        let k = ((e.t_s / m.dt_s()) as usize / crate::metrics::TRACE_EVERY as usize).min(trace.len().saturating_sub(1));
+        let Some(robot) = e.detail.get("robot").and_then(|r| r.as_u64()) else {
+            continue;
+        };
+        let Some(trace) = m.traces.get(robot as usize) else {
+            continue;
+        };
+        let k = ((e.t_s / m.dt_s()) as usize / crate::metrics::TRACE_EVERY as usize)
+            .min(trace.len().saturating_sub(1));
         let Some(&p) = trace.get(k) else { continue };
         let colour = match e.kind {
             "collision" => "#e00",
             "broken" | "robot_failed" => "#f80",
             _ => "#06c",
         };
-        let _ = writeln!(o, r#"<circle cx="{:.1}" cy="{:.1}" r="5" fill="{colour}"/><text x="{:.1}" y="{:.1}" fill="{colour}">{}</text>"#, v.x(p), v.y(p), v.x(p) + 6.0, v.y(p) - 6.0, e.kind);
+        let _ = writeln!(
+            o,
+            r#"<circle cx="{:.1}" cy="{:.1}" r="5" fill="{colour}"/><text x="{:.1}" y="{:.1}" fill="{colour}">{}</text>"#,
+            v.x(p),
+            v.y(p),
+            v.x(p) + 6.0,
+            v.y(p) - 6.0,
+            e.kind
+        );
     }
     let _ = writeln!(
         o,

@@ -12,15 +12,26 @@ use std::time::{Duration, Instant};
 
 /// The workspace's root.
 pub fn root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).parent().expect("tests/ is in the workspace").to_path_buf()
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .expect("tests/ is in the workspace")
+        .to_path_buf()
 }
 
 /// Where cargo put the binaries of this profile (beside the test executable's `deps/`).
 pub fn bin_dir() -> PathBuf {
     let exe = std::env::current_exe().expect("test executable");
-    let dir = exe.parent().and_then(Path::parent).expect("target/<profile>/deps").to_path_buf();
+    let dir = exe
+        .parent()
+        .and_then(Path::parent)
+        .expect("target/<profile>/deps")
+        .to_path_buf();
     for b in ["swarm", "world-sim", "tracker-emulator", "robot-agent"] {
-        assert!(dir.join(b).is_file(), "{} is missing: build the binaries first (cargo build --workspace)", dir.join(b).display());
+        assert!(
+            dir.join(b).is_file(),
+            "{} is missing: build the binaries first (cargo build --workspace)",
+            dir.join(b).display()
+        );
     }
     dir
 }
@@ -28,7 +39,11 @@ pub fn bin_dir() -> PathBuf {
 /// A run id and output folder no other test uses, even in parallel.
 pub fn unique(tag: &str) -> (String, PathBuf) {
     static N: AtomicUsize = AtomicUsize::new(0);
-    let id = format!("t{}-{tag}-{}", std::process::id(), N.fetch_add(1, Ordering::Relaxed));
+    let id = format!(
+        "t{}-{tag}-{}",
+        std::process::id(),
+        N.fetch_add(1, Ordering::Relaxed)
+    );
     let out = bin_dir().join("test-runs").join(&id);
     let _ = std::fs::remove_dir_all(&out);
     (id, out)
@@ -57,7 +72,10 @@ pub fn wait_with_watchdog(mut child: Child, watchdog: Duration) -> Output {
         if start.elapsed() > watchdog {
             let _ = child.kill();
             let out = child.wait_with_output().expect("collect output");
-            panic!("watchdog: still running after {watchdog:?}; stderr: {}", String::from_utf8_lossy(&out.stderr));
+            panic!(
+                "watchdog: still running after {watchdog:?}; stderr: {}",
+                String::from_utf8_lossy(&out.stderr)
+            );
         }
         std::thread::sleep(Duration::from_millis(20));
     }
@@ -70,9 +88,18 @@ pub fn run_report(scenario: &str, tag: &str, extra: &[&str]) -> (Value, String, 
     let mut args = vec!["run", scenario, "--out", &out_s, "--run-id", &id, "--quiet"];
     args.extend_from_slice(extra);
     let o = swarm(&args, Duration::from_secs(600));
-    assert!(o.status.success(), "swarm run failed ({:?}): {}", o.status, String::from_utf8_lossy(&o.stderr));
+    assert!(
+        o.status.success(),
+        "swarm run failed ({:?}): {}",
+        o.status,
+        String::from_utf8_lossy(&o.stderr)
+    );
     let text = std::fs::read_to_string(out.join("report.json")).expect("report.json written");
-    (serde_json::from_str(&text).expect("report.json is JSON"), id, out)
+    (
+        serde_json::from_str(&text).expect("report.json is JSON"),
+        id,
+        out,
+    )
 }
 
 /// The iceoryx2 services and nodes of run `run_id` that still exist.
@@ -104,15 +131,28 @@ pub fn leftovers(run_id: &str) -> Vec<String> {
 /// Processes (pid, executable name) whose command line holds `needle`.
 pub fn processes_with(needle: &str) -> Vec<(u32, String)> {
     let mut out = vec![];
-    let Ok(dir) = std::fs::read_dir("/proc") else { return out };
+    let Ok(dir) = std::fs::read_dir("/proc") else {
+        return out;
+    };
     for e in dir.flatten() {
-        let Ok(pid) = e.file_name().to_string_lossy().parse::<u32>() else { continue };
-        let Ok(cmd) = std::fs::read(e.path().join("cmdline")) else { continue };
+        let Ok(pid) = e.file_name().to_string_lossy().parse::<u32>() else {
+            continue;
+        };
+        let Ok(cmd) = std::fs::read(e.path().join("cmdline")) else {
+            continue;
+        };
         let cmd = String::from_utf8_lossy(&cmd).replace('\0', " ");
         // A zombie has an empty command line; its stat still names it.
         let stat = std::fs::read_to_string(e.path().join("stat")).unwrap_or_default();
         if cmd.contains(needle) || (cmd.is_empty() && stat.contains(needle)) {
-            let name = cmd.split_whitespace().next().unwrap_or("").rsplit('/').next().unwrap_or("").to_string();
+            let name = cmd
+                .split_whitespace()
+                .next()
+                .unwrap_or("")
+                .rsplit('/')
+                .next()
+                .unwrap_or("")
+                .to_string();
             out.push((pid, name));
         }
     }

@@ -23,30 +23,56 @@ fn rejected(tag: &str, text: &str, needle: &str) {
     std::fs::write(&file, text).unwrap();
     let f = file.display().to_string();
     let out = dir.join("out").display().to_string();
-    for args in [vec!["check", &f], vec!["run", &f, "--out", &out, "--run-id", &id, "--quiet"]] {
+    for args in [
+        vec!["check", &f],
+        vec!["run", &f, "--out", &out, "--run-id", &id, "--quiet"],
+    ] {
         let o = swarm(&args, Duration::from_secs(60));
         let err = String::from_utf8_lossy(&o.stderr);
         assert_eq!(o.status.code(), Some(2), "{args:?} on {tag}: {err}");
-        assert_eq!(err.trim().lines().count(), 1, "{args:?} on {tag}: not one line: {err}");
-        assert!(err.contains(needle), "{args:?} on {tag}: does not name `{needle}`: {err}");
+        assert_eq!(
+            err.trim().lines().count(),
+            1,
+            "{args:?} on {tag}: not one line: {err}"
+        );
+        assert!(
+            err.contains(needle),
+            "{args:?} on {tag}: does not name `{needle}`: {err}"
+        );
         assert!(!err.contains("panicked"), "{args:?} on {tag}: {err}");
     }
 }
 
 #[test]
 fn unknown_key() {
-    rejected("unknown", &GOOD.replace("duration_s", "duraton_s"), "duraton_s");
-    rejected("unknown-nested", &format!("{GOOD}\n[robot]\ncolour = 1\n"), "robot.colour");
+    rejected(
+        "unknown",
+        &GOOD.replace("duration_s", "duraton_s"),
+        "duraton_s",
+    );
+    rejected(
+        "unknown-nested",
+        &format!("{GOOD}\n[robot]\ncolour = 1\n"),
+        "robot.colour",
+    );
 }
 
 #[test]
 fn wrong_type() {
-    rejected("type", &GOOD.replace("duration_s = 5.0", "duration_s = \"long\""), "duration_s");
+    rejected(
+        "type",
+        &GOOD.replace("duration_s = 5.0", "duration_s = \"long\""),
+        "duration_s",
+    );
 }
 
 #[test]
 fn negative_diameter() {
-    rejected("diameter", &format!("{GOOD}\n[robot]\ndiameter_m = -0.12\n"), "robot.diameter_m");
+    rejected(
+        "diameter",
+        &format!("{GOOD}\n[robot]\ndiameter_m = -0.12\n"),
+        "robot.diameter_m",
+    );
 }
 
 #[test]
@@ -57,12 +83,20 @@ fn no_robots() {
 
 #[test]
 fn nan() {
-    rejected("nan", &format!("{GOOD}\n[formation]\nspeed_mps = nan\n"), "formation.speed_mps");
+    rejected(
+        "nan",
+        &format!("{GOOD}\n[formation]\nspeed_mps = nan\n"),
+        "formation.speed_mps",
+    );
 }
 
 #[test]
 fn robot_inside_a_robot() {
-    rejected("overlap", &GOOD.replace("[-0.4, 0.0, 0.0]", "[-0.05, 0.0, 0.0]"), "robots.1.pose");
+    rejected(
+        "overlap",
+        &GOOD.replace("[-0.4, 0.0, 0.0]", "[-0.05, 0.0, 0.0]"),
+        "robots.1.pose",
+    );
 }
 
 #[test]
@@ -72,10 +106,21 @@ fn malformed_toml() {
 
 #[test]
 fn bad_command_line_values() {
-    let o = swarm(&["run", "scenarios/open.toml", "--set", "formation.speed_mps=-1"], Duration::from_secs(60));
+    let o = swarm(
+        &[
+            "run",
+            "scenarios/open.toml",
+            "--set",
+            "formation.speed_mps=-1",
+        ],
+        Duration::from_secs(60),
+    );
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("formation.speed_mps"));
-    let o = swarm(&["run", "scenarios/open.toml", "--seed", "minus"], Duration::from_secs(60));
+    let o = swarm(
+        &["run", "scenarios/open.toml", "--seed", "minus"],
+        Duration::from_secs(60),
+    );
     assert_eq!(o.status.code(), Some(2));
     let o = swarm(&["check", "no/such/file.toml"], Duration::from_secs(60));
     assert_eq!(o.status.code(), Some(2));

@@ -15,5 +15,8 @@ fn same_seed_same_report() {
     assert_eq!(csv(&da), csv(&db), "the deviation series differ");
     // And the seed matters: another seed gives another run.
     let (c, _, _) = run_report("scenarios/open.toml", "det-c", &["--seed", "5"]);
-    assert_ne!(strip(a)["mean_fp_deviation_m"], strip(c)["mean_fp_deviation_m"]);
+    assert_ne!(
+        strip(a)["mean_fp_deviation_m"],
+        strip(c)["mean_fp_deviation_m"]
+    );
 }

@@ -5,10 +5,19 @@ use serde_json::Value;
 use swarm_tests::{leftovers, root, run_report};
 
 fn schema_check(report: &Value) {
-    let schema: Value = serde_json::from_str(&std::fs::read_to_string(root().join("tests/contract/report.schema.json")).unwrap()).unwrap();
+    let schema: Value = serde_json::from_str(
+        &std::fs::read_to_string(root().join("tests/contract/report.schema.json")).unwrap(),
+    )
+    .unwrap();
     let v = jsonschema::validator_for(&schema).expect("valid schema");
-    let errors: Vec<String> = v.iter_errors(report).map(|e| format!("{e} at {}", e.instance_path())).collect();
-    assert!(errors.is_empty(), "report.json breaks the contract: {errors:?}");
+    let errors: Vec<String> = v
+        .iter_errors(report)
+        .map(|e| format!("{e} at {}", e.instance_path()))
+        .collect();
+    assert!(
+        errors.is_empty(),
+        "report.json breaks the contract: {errors:?}"
+    );
 }
 
 fn check(scenario: &str, shape: &str, max_mean_m: f64) {
@@ -19,7 +28,10 @@ fn check(scenario: &str, shape: &str, max_mean_m: f64) {
     assert_eq!(r["collisions"], 0, "{scenario} {shape}: {r:#}");
     assert_eq!(r["broken"], false, "{scenario} {shape}: {r:#}");
     let mean = r["mean_fp_deviation_m"].as_f64().expect("a mean deviation");
-    assert!(mean <= max_mean_m, "{scenario} {shape}: mean FP deviation {mean} m > {max_mean_m} m");
+    assert!(
+        mean <= max_mean_m,
+        "{scenario} {shape}: mean FP deviation {mean} m > {max_mean_m} m"
+    );
     // The FL is the robot nearest the destination: robot 0, at the front.
     assert_eq!(r["formation_leader"], 0);
     assert_eq!(r["shape"], shape);

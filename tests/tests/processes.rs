@@ -8,7 +8,17 @@ use swarm_tests::{bin_dir, leftovers, processes_with, root, unique, wait_with_wa
 fn interrupted_realtime_run(signal: i32, tag: &str) {
     let (id, out) = unique(tag);
     let child = Command::new(bin_dir().join("swarm"))
-        .args(["run", "scenarios/open.toml", "--set", "mode=realtime", "--out", &out.display().to_string(), "--run-id", &id, "--quiet"])
+        .args([
+            "run",
+            "scenarios/open.toml",
+            "--set",
+            "mode=realtime",
+            "--out",
+            &out.display().to_string(),
+            "--run-id",
+            &id,
+            "--quiet",
+        ])
         .current_dir(root())
         .stdin(Stdio::null())
         .stdout(Stdio::piped())
@@ -19,14 +29,21 @@ fn interrupted_realtime_run(signal: i32, tag: &str) {
     let start = Instant::now();
     let mut procs = vec![];
     while start.elapsed() < Duration::from_secs(60) {
-        procs = processes_with(&id).into_iter().filter(|p| p.0 != child.id()).collect();
+        procs = processes_with(&id)
+            .into_iter()
+            .filter(|p| p.0 != child.id())
+            .collect();
         if procs.len() == 5 {
             break;
         }
         std::thread::sleep(Duration::from_millis(50));
     }
     let names: Vec<&str> = procs.iter().map(|(_, n)| n.as_str()).collect();
-    assert_eq!(procs.len(), 5, "expected world-sim, tracker-emulator and 3 agents: {procs:?}");
+    assert_eq!(
+        procs.len(),
+        5,
+        "expected world-sim, tracker-emulator and 3 agents: {procs:?}"
+    );
     for n in ["world-sim", "tracker-emulator", "robot-agent"] {
         assert!(names.contains(&n), "{n} is not its own process: {names:?}");
     }
@@ -40,12 +57,18 @@ fn interrupted_realtime_run(signal: i32, tag: &str) {
         libc::kill(child.id() as i32, signal);
     }
     let o = wait_with_watchdog(child, Duration::from_secs(30));
-    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
     let left = processes_with(&id);
     assert!(left.is_empty(), "processes left: {left:?}");
     let left = leftovers(&id);
     assert!(left.is_empty(), "iceoryx2 resources left: {left:?}");
-    let report: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap();
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap();
     assert_eq!(report["mode"], "realtime");
     assert_eq!(report["ended_by"], "interrupted");
     assert!(report["sim_time_s"].as_f64().unwrap() > 1.0);

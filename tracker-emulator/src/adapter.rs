@@ -17,12 +17,32 @@ pub fn run(args: &ChildArgs) -> Result<(), OpenError> {
     let scenario = args.load_scenario("tracker-emulator");
     let run = Run::new(&args.run_id, scenario.capacity());
     let node = create_node(&args.run_id, "tracker")?;
-    let service_error = |e: &dyn core::fmt::Debug| OpenError::Service { name: "tracker ports".into(), reason: format!("{e:?}") };
-    let truth = run.truth(&node)?.subscriber_builder().create().map_err(|e| service_error(&e))?;
-    let truth_event = run.truth_event(&node)?.listener_builder().create().map_err(|e| service_error(&e))?;
-    let markers = run.markers(&node)?.publisher_builder().create().map_err(|e| service_error(&e))?;
+    let service_error = |e: &dyn core::fmt::Debug| OpenError::Service {
+        name: "tracker ports".into(),
+        reason: format!("{e:?}"),
+    };
+    let truth = run
+        .truth(&node)?
+        .subscriber_builder()
+        .create()
+        .map_err(|e| service_error(&e))?;
+    let truth_event = run
+        .truth_event(&node)?
+        .listener_builder()
+        .create()
+        .map_err(|e| service_error(&e))?;
+    let markers = run
+        .markers(&node)?
+        .publisher_builder()
+        .create()
+        .map_err(|e| service_error(&e))?;
     let wakes = (0..run.agents)
-        .map(|i| run.wake(&node, i)?.notifier_builder().create().map_err(|e| service_error(&e)))
+        .map(|i| {
+            run.wake(&node, i)?
+                .notifier_builder()
+                .create()
+                .map_err(|e| service_error(&e))
+        })
         .collect::<Result<Vec<_>, _>>()?;
 
     let mut camera = Camera::new(CameraParams::from(&scenario.tracker), scenario.seed);
@@ -41,11 +61,15 @@ pub fn run(args: &ChildArgs) -> Result<(), OpenError> {
             }
             let n = (t.count as usize).min(t.robots.len());
             poses.clear();
-            poses.extend(t.robots[..n].iter().map(|r| {
-                (r.slot != SLOT_EMPTY).then(|| Pose::new(r.x_m, r.y_m, r.yaw_rad))
-            }));
+            poses.extend(
+                t.robots[..n]
+                    .iter()
+                    .map(|r| (r.slot != SLOT_EMPTY).then(|| Pose::new(r.x_m, r.y_m, r.yaw_rad))),
+            );
             let frame = camera.observe(t.t_s, &poses);
-            let Ok(out) = markers.loan_uninit() else { continue };
+            let Ok(out) = markers.loan_uninit() else {
+                continue;
+            };
             let mut out = out.write_payload(Markers::default());
             let m = out.payload_mut();
             m.step = t.step;
@@ -54,7 +78,13 @@ pub fn run(args: &ChildArgs) -> Result<(), OpenError> {
                 m.capture_t_s = f.capture_t_s;
                 for (slot, det) in m.markers.iter_mut().zip(&f.markers) {
                     if let Some(p) = det {
-                        *slot = Marker { x_m: p.x, y_m: p.y, yaw_rad: p.yaw, valid: 1, _pad: [0; 7] };
+                        *slot = Marker {
+                            x_m: p.x,
+                            y_m: p.y,
+                            yaw_rad: p.yaw,
+                            valid: 1,
+                            _pad: [0; 7],
+                        };
                     }
                 }
             } else {

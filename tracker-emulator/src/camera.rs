@@ -25,7 +25,13 @@ pub struct CameraParams {
 
 impl Default for CameraParams {
     fn default() -> Self {
-        Self { rate_hz: 50.0, position_noise_sd_m: 0.002, yaw_noise_sd_rad: 0.01, dropout_probability: 0.0, latency_s: 0.0 }
+        Self {
+            rate_hz: 50.0,
+            position_noise_sd_m: 0.002,
+            yaw_noise_sd_rad: 0.01,
+            dropout_probability: 0.0,
+            latency_s: 0.0,
+        }
     }
 }
 
@@ -86,7 +92,11 @@ impl Camera {
             // One capture per observation; skip frames the steps are too coarse to see.
             self.next_frame = ((t_s + EPS_S) * self.params.rate_hz).floor() as u64 + 1;
         }
-        while self.pending.front().is_some_and(|f| f.capture_t_s + self.params.latency_s <= t_s + EPS_S) {
+        while self
+            .pending
+            .front()
+            .is_some_and(|f| f.capture_t_s + self.params.latency_s <= t_s + EPS_S)
+        {
             self.delivered = self.pending.pop_front();
         }
         self.delivered.as_ref()
@@ -101,12 +111,18 @@ impl Camera {
                 let p = (*p)?;
                 // Draw every stream for every robot so one dropout does not shift the others.
                 let dropped = self.dropout_rng.random::<f64>() < self.params.dropout_probability;
-                let (nx, ny) = (pos.sample(&mut self.position_rng), pos.sample(&mut self.position_rng));
+                let (nx, ny) = (
+                    pos.sample(&mut self.position_rng),
+                    pos.sample(&mut self.position_rng),
+                );
                 let nyaw = yaw.sample(&mut self.yaw_rng);
                 (!dropped).then(|| Pose::new(p.x + nx, p.y + ny, wrap_angle(p.yaw + nyaw)))
             })
             .collect();
-        Frame { capture_t_s: t_s, markers }
+        Frame {
+            capture_t_s: t_s,
+            markers,
+        }
     }
 }
 
@@ -115,7 +131,9 @@ mod tests {
     use super::*;
 
     fn truth(n: usize) -> Vec<Option<Pose>> {
-        (0..n).map(|i| Some(Pose::new(i as f64, 2.0, 0.5))).collect()
+        (0..n)
+            .map(|i| Some(Pose::new(i as f64, 2.0, 0.5)))
+            .collect()
     }
 
     #[test]
@@ -144,7 +162,9 @@ mod tests {
     fn same_seed_same_frames() {
         let run = |seed| {
             let mut cam = Camera::new(CameraParams::default(), seed);
-            (0..10).map(|k| cam.observe(k as f64 * 0.02, &truth(3)).unwrap().clone()).collect::<Vec<_>>()
+            (0..10)
+                .map(|k| cam.observe(k as f64 * 0.02, &truth(3)).unwrap().clone())
+                .collect::<Vec<_>>()
         };
         assert_eq!(run(5), run(5));
         assert_ne!(run(5), run(6));
@@ -152,7 +172,10 @@ mod tests {
 
     #[test]
     fn dropouts_happen_at_the_set_rate() {
-        let params = CameraParams { dropout_probability: 0.2, ..Default::default() };
+        let params = CameraParams {
+            dropout_probability: 0.2,
+            ..Default::default()
+        };
         let mut cam = Camera::new(params, 1);
         let (mut missing, mut total) = (0, 0);
         for k in 0..2000 {
@@ -166,7 +189,12 @@ mod tests {
 
     #[test]
     fn latency_delays_delivery() {
-        let params = CameraParams { latency_s: 0.05, position_noise_sd_m: 0.0, yaw_noise_sd_rad: 0.0, ..Default::default() };
+        let params = CameraParams {
+            latency_s: 0.05,
+            position_noise_sd_m: 0.0,
+            yaw_noise_sd_rad: 0.0,
+            ..Default::default()
+        };
         let mut cam = Camera::new(params, 1);
         let moving = |t: f64| vec![Some(Pose::new(t, 0.0, 0.0))];
         assert!(cam.observe(0.0, &moving(0.0)).is_none());
@@ -182,9 +210,14 @@ mod tests {
 
     #[test]
     fn slower_camera_holds_frames() {
-        let params = CameraParams { rate_hz: 10.0, ..Default::default() };
+        let params = CameraParams {
+            rate_hz: 10.0,
+            ..Default::default()
+        };
         let mut cam = Camera::new(params, 1);
-        let stamps: Vec<f64> = (0..11).map(|k| cam.observe(k as f64 * 0.02, &truth(1)).unwrap().capture_t_s).collect();
+        let stamps: Vec<f64> = (0..11)
+            .map(|k| cam.observe(k as f64 * 0.02, &truth(1)).unwrap().capture_t_s)
+            .collect();
         // Frames at 0.0 and 0.1 s; steps in between see the last one.
         assert_eq!(stamps[4], 0.0);
         assert!((stamps[5] - 0.1).abs() < 1e-12);

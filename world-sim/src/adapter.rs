@@ -7,12 +7,12 @@
 //! - realtime: step on the wall clock at dt; a late command keeps the last one, a command older
 //!   than the deadline stops the robot.
 
+use crate::kinematics::DriveLimits;
 use crate::lidar::{add_noise, LaserParams};
 use crate::world::{step, World, WorldParams};
-use crate::kinematics::DriveLimits;
 use iceoryx2::port::publisher::Publisher;
-use iceoryx2::prelude::PortFactory;
 use iceoryx2::port::{BackpressureAction, BackpressureInfo};
+use iceoryx2::prelude::PortFactory;
 use rand_chacha::ChaCha8Rng;
 use shared_types::geometry::Pose;
 use shared_types::msg::agent_to_world::Cmd;
@@ -35,7 +35,10 @@ const TRUTH_OBSERVERS: usize = 2;
 const TRUTH_BACKPRESSURE_LIMIT: Duration = Duration::from_secs(10);
 
 fn port_error(e: &dyn core::fmt::Debug) -> OpenError {
-    OpenError::Service { name: "world-sim ports".into(), reason: format!("{e:?}") }
+    OpenError::Service {
+        name: "world-sim ports".into(),
+        reason: format!("{e:?}"),
+    }
 }
 
 /// Why the world stopped early.
@@ -66,9 +69,16 @@ pub fn world_params(s: &Scenario) -> (WorldParams, LaserParams) {
     let wp = WorldParams {
         dt_s: s.dt_s,
         robot_radius_m: s.robot.radius_m(),
-        drive: DriveLimits { wheel_base_m: s.robot.wheel_base_m, max_wheel_speed_mps: s.robot.max_wheel_speed_mps },
+        drive: DriveLimits {
+            wheel_base_m: s.robot.wheel_base_m,
+            max_wheel_speed_mps: s.robot.max_wheel_speed_mps,
+        },
     };
-    let lp = LaserParams { beams: s.laser.beams, range_max_m: s.laser.range_max_m, range_noise_sd_m: s.laser.range_noise_sd_m };
+    let lp = LaserParams {
+        beams: s.laser.beams,
+        range_max_m: s.laser.range_max_m,
+        range_noise_sd_m: s.laser.range_noise_sd_m,
+    };
     (wp, lp)
 }
 
@@ -99,21 +109,46 @@ pub fn run(args: &ChildArgs) -> Result<(), WorldError> {
         })
         .create()
         .map_err(|e| port_error(&e))?;
-    let truth_event = run.truth_event(&node)?.notifier_builder().create().map_err(|e| port_error(&e))?;
-    let cmd_event = run.cmd_event(&node)?.listener_builder().create().map_err(|e| port_error(&e))?;
+    let truth_event = run
+        .truth_event(&node)?
+        .notifier_builder()
+        .create()
+        .map_err(|e| port_error(&e))?;
+    let cmd_event = run
+        .cmd_event(&node)?
+        .listener_builder()
+        .create()
+        .map_err(|e| port_error(&e))?;
     let mut scans = Vec::with_capacity(run.agents);
     let mut wakes = Vec::with_capacity(run.agents);
     let mut cmds_in = Vec::with_capacity(run.agents);
     for i in 0..run.agents {
-        scans.push(run.scan(&node, i)?.publisher_builder().create().map_err(|e| port_error(&e))?);
-        wakes.push(run.wake(&node, i)?.notifier_builder().create().map_err(|e| port_error(&e))?);
-        cmds_in.push(run.cmd(&node, i)?.subscriber_builder().create().map_err(|e| port_error(&e))?);
+        scans.push(
+            run.scan(&node, i)?
+                .publisher_builder()
+                .create()
+                .map_err(|e| port_error(&e))?,
+        );
+        wakes.push(
+            run.wake(&node, i)?
+                .notifier_builder()
+                .create()
+                .map_err(|e| port_error(&e))?,
+        );
+        cmds_in.push(
+            run.cmd(&node, i)?
+                .subscriber_builder()
+                .create()
+                .map_err(|e| port_error(&e))?,
+        );
     }
 
     let (params, laser) = world_params(&s);
     let poses: Vec<Pose> = s.robots.iter().map(|r| r.pose()).collect();
     let mut world = World::new(&poses, s.obstacles());
-    let mut rngs: Vec<ChaCha8Rng> = (0..run.agents).map(|i| stream(s.seed, Source::Laser(i))).collect();
+    let mut rngs: Vec<ChaCha8Rng> = (0..run.agents)
+        .map(|i| stream(s.seed, Source::Laser(i)))
+        .collect();
     let n = world.robots.len();
 
     // Step 0 waits for every agent's hello and for the tracker and launcher to listen.
@@ -133,7 +168,12 @@ pub fn run(args: &ChildArgs) -> Result<(), WorldError> {
             break;
         }
         if started.elapsed() > STARTUP_LIMIT {
-            let missing: Vec<String> = ready.iter().enumerate().filter(|(_, r)| !**r).map(|(i, _)| i.to_string()).collect();
+            let missing: Vec<String> = ready
+                .iter()
+                .enumerate()
+                .filter(|(_, r)| !**r)
+                .map(|(i, _)| i.to_string())
+                .collect();
             return Err(WorldError::Startup(format!(
                 "not ready after {} s: agents [{}] silent, {observers} of {TRUTH_OBSERVERS} observers listening",
                 STARTUP_LIMIT.as_secs(),
@@ -144,7 +184,11 @@ pub fn run(args: &ChildArgs) -> Result<(), WorldError> {
     }
 
     let lockstep = s.mode == Mode::Lockstep;
-    let deadline = if lockstep { Duration::from_secs_f64(s.step_deadline_s) } else { Duration::from_secs_f64(s.step_deadline_s.max(s.dt_s)) };
+    let deadline = if lockstep {
+        Duration::from_secs_f64(s.step_deadline_s)
+    } else {
+        Duration::from_secs_f64(s.step_deadline_s.max(s.dt_s))
+    };
     let dt = Duration::from_secs_f64(s.dt_s);
     let mut cmds = vec![(0.0, 0.0); n];
     let mut answered = vec![false; n];
@@ -166,7 +210,12 @@ pub fn run(args: &ChildArgs) -> Result<(), WorldError> {
                 continue;
             }
             world.cast_scan(i, &params, &laser, &mut scan_buf);
-            add_noise(&mut scan_buf, laser.range_noise_sd_m, laser.range_max_m, &mut rngs[i]);
+            add_noise(
+                &mut scan_buf,
+                laser.range_noise_sd_m,
+                laser.range_max_m,
+                &mut rngs[i],
+            );
             let mut scan = Scan {
                 step: k,
                 t_s,
@@ -199,7 +248,9 @@ pub fn run(args: &ChildArgs) -> Result<(), WorldError> {
                     }
                 }
             }
-            let active: Vec<usize> = (0..n).filter(|&i| world.robots[i].slot == SLOT_ACTIVE).collect();
+            let active: Vec<usize> = (0..n)
+                .filter(|&i| world.robots[i].slot == SLOT_ACTIVE)
+                .collect();
             if lockstep {
                 if active.iter().all(|&i| answered[i]) {
                     break;
@@ -230,8 +281,16 @@ pub fn run(args: &ChildArgs) -> Result<(), WorldError> {
     Ok(())
 }
 
-fn publish_truth(publisher: &Publisher<Svc, Truth, ()>, world: &World, k: u64, t_s: f64, end: bool) {
-    let Ok(sample) = publisher.loan_uninit() else { return };
+fn publish_truth(
+    publisher: &Publisher<Svc, Truth, ()>,
+    world: &World,
+    k: u64,
+    t_s: f64,
+    end: bool,
+) {
+    let Ok(sample) = publisher.loan_uninit() else {
+        return;
+    };
     let mut sample = sample.write_payload(Truth::default());
     let t = sample.payload_mut();
     t.step = k;

@@ -30,7 +30,13 @@ pub struct Markers {
 
 impl Default for Markers {
     fn default() -> Self {
-        Self { step: 0, capture_t_s: 0.0, count: 0, _pad: 0, markers: [Marker::default(); MAX_ROBOTS] }
+        Self {
+            step: 0,
+            capture_t_s: 0.0,
+            count: 0,
+            _pad: 0,
+            markers: [Marker::default(); MAX_ROBOTS],
+        }
     }
 }
 

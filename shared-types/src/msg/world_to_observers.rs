@@ -53,7 +53,13 @@ pub struct Truth {
 
 impl Default for Truth {
     fn default() -> Self {
-        Self { step: 0, t_s: 0.0, count: 0, end: 0, robots: [RobotTruth::default(); MAX_ROBOTS] }
+        Self {
+            step: 0,
+            t_s: 0.0,
+            count: 0,
+            end: 0,
+            robots: [RobotTruth::default(); MAX_ROBOTS],
+        }
     }
 }
 

@@ -23,7 +23,10 @@ pub struct ScenarioError {
 
 impl ScenarioError {
     pub fn new(key: impl Into<String>, message: impl Into<String>) -> Self {
-        Self { key: key.into(), message: message.into() }
+        Self {
+            key: key.into(),
+            message: message.into(),
+        }
     }
 }
 
@@ -81,7 +84,11 @@ fn one_line(e: &dyn fmt::Display) -> String {
     // toml: "TOML parse error at line 3, column 7", a snippet, then the reason last.
     match (lines.first(), lines.last()) {
         (Some(first), Some(last)) if lines.len() > 1 && first.starts_with("TOML parse error") => {
-            format!("{}: {}", first.trim_start_matches("TOML parse error "), last)
+            format!(
+                "{}: {}",
+                first.trim_start_matches("TOML parse error "),
+                last
+            )
         }
         _ => lines.join(" "),
     }

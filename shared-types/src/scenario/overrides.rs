@@ -26,7 +26,12 @@ pub fn apply_override(table: &mut toml::Table, assignment: &str) -> Result<(), S
     result
 }
 
-fn set_path(root: &mut Value, parts: &[&str], value: Value, key: &str) -> Result<(), ScenarioError> {
+fn set_path(
+    root: &mut Value,
+    parts: &[&str],
+    value: Value,
+    key: &str,
+) -> Result<(), ScenarioError> {
     let mut node = root;
     for (i, part) in parts.iter().enumerate() {
         let last = i + 1 == parts.len();
@@ -37,15 +42,22 @@ fn set_path(root: &mut Value, parts: &[&str], value: Value, key: &str) -> Result
                     t.insert(part.to_string(), value);
                     return Ok(());
                 }
-                t.entry(part.to_string()).or_insert_with(|| Value::Table(toml::Table::new()))
+                t.entry(part.to_string())
+                    .or_insert_with(|| Value::Table(toml::Table::new()))
             }
             Value::Array(a) => {
                 let idx: usize = part.parse().map_err(|_| {
-                    ScenarioError::new(key, format!("--set: `{walked}` is a list; `{part}` is not an index"))
+                    ScenarioError::new(
+                        key,
+                        format!("--set: `{walked}` is a list; `{part}` is not an index"),
+                    )
                 })?;
                 let len = a.len();
                 let slot = a.get_mut(idx).ok_or_else(|| {
-                    ScenarioError::new(key, format!("--set: `{walked}` has {len} entries; index {idx} is out of range"))
+                    ScenarioError::new(
+                        key,
+                        format!("--set: `{walked}` has {len} entries; index {idx} is out of range"),
+                    )
                 })?;
                 if last {
                     *slot = value;

@@ -91,7 +91,11 @@ pub struct RobotSpec {
 
 impl Default for RobotSpec {
     fn default() -> Self {
-        Self { diameter_m: 0.12, wheel_base_m: 0.10, max_wheel_speed_mps: 0.25 }
+        Self {
+            diameter_m: 0.12,
+            wheel_base_m: 0.10,
+            max_wheel_speed_mps: 0.25,
+        }
     }
 }
 
@@ -119,7 +123,11 @@ pub struct LaserSpec {
 
 impl Default for LaserSpec {
     fn default() -> Self {
-        Self { beams: 360, range_max_m: 1.0, range_noise_sd_m: 0.002 }
+        Self {
+            beams: 360,
+            range_max_m: 1.0,
+            range_noise_sd_m: 0.002,
+        }
     }
 }
 
@@ -290,7 +298,10 @@ impl ObstacleSpec {
             }
         }
         if let Some(c) = &self.circle {
-            out.circles.push(Circle { center: v(c.center), radius_m: c.radius_m });
+            out.circles.push(Circle {
+                center: v(c.center),
+                radius_m: c.radius_m,
+            });
         }
     }
 }

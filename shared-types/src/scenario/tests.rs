@@ -39,14 +39,20 @@ fn builtin_and_shipped_scenarios_are_valid() {
     let gap = o.distance(glam::DVec2::new(2.0, 0.0));
     assert!((gap - 0.12).abs() < 1e-12);
     for f in ["open.toml", "open-7.toml", "funnel.toml"] {
-        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenarios").join(f);
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../scenarios")
+            .join(f);
         load(&path, &[]).unwrap_or_else(|e| panic!("{f}: {e}"));
     }
 }
 
 #[test]
 fn overrides_set_nested_keys_and_list_entries() {
-    let o = ["formation.shape=line".to_string(), "obstacles.0.funnel.path_width_m=0.18".into(), "seed=7".into()];
+    let o = [
+        "formation.shape=line".to_string(),
+        "obstacles.0.funnel.path_width_m=0.18".into(),
+        "seed=7".into(),
+    ];
     let s = parse(BUILTIN_FUNNEL, &o).unwrap();
     assert_eq!(s.formation.shape, ShapeKind::Line);
     assert_eq!(s.obstacles[0].funnel.as_ref().unwrap().path_width_m, 0.18);
@@ -67,7 +73,10 @@ fn unknown_key_is_named() {
     let e = err(MINIMAL, &["robot.diametr_m=0.1"]);
     assert_eq!(e.key, "robot.diametr_m");
     assert!(e.message.contains("diametr_m"), "{e}");
-    assert!(e.message.contains("diameter_m"), "lists what is allowed: {e}");
+    assert!(
+        e.message.contains("diameter_m"),
+        "lists what is allowed: {e}"
+    );
     let e = err(&format!("colour = 1\n{MINIMAL}"), &[]);
     assert!(e.to_string().contains("colour"), "{e}");
 }
@@ -76,7 +85,10 @@ fn unknown_key_is_named() {
 fn wrong_type_is_named() {
     let e = err(MINIMAL, &["robot.diameter_m=\"big\""]);
     assert_eq!(e.key, "robot.diameter_m");
-    assert!(e.message.contains("f64") || e.message.contains("float"), "{e}");
+    assert!(
+        e.message.contains("f64") || e.message.contains("float"),
+        "{e}"
+    );
     let e = err(MINIMAL, &["formation.shape=circle"]);
     assert_eq!(e.key, "formation.shape");
     assert!(e.message.contains("line"), "{e}");
@@ -134,7 +146,9 @@ fn malformed_toml_and_overrides_give_one_line() {
 fn events_take_exactly_one_action() {
     let e = err(&format!("{MINIMAL}\n[[events]]\nat_s = 1.0\n"), &[]);
     assert_eq!(e.key, "events.0");
-    let e = err(&format!("{MINIMAL}\n[[events]]\nkill = 5\nat_s = 1.0\n"), &[]);
+    let e = err(
+        &format!("{MINIMAL}\n[[events]]\nkill = 5\nat_s = 1.0\n"),
+        &[],
+    );
     assert_eq!(e.key, "events.0.kill");
 }
-

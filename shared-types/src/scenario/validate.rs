@@ -10,7 +10,10 @@ fn finite(key: &str, v: f64) -> R {
     if v.is_finite() {
         Ok(())
     } else {
-        Err(ScenarioError::new(key, format!("{v} is not allowed: must be a finite number")))
+        Err(ScenarioError::new(
+            key,
+            format!("{v} is not allowed: must be a finite number"),
+        ))
     }
 }
 
@@ -19,7 +22,10 @@ fn positive(key: &str, v: f64, unit: &str) -> R {
     if v > 0.0 {
         Ok(())
     } else {
-        Err(ScenarioError::new(key, format!("{v} is not allowed: must be a positive number of {unit}")))
+        Err(ScenarioError::new(
+            key,
+            format!("{v} is not allowed: must be a positive number of {unit}"),
+        ))
     }
 }
 
@@ -28,7 +34,10 @@ fn non_negative(key: &str, v: f64, unit: &str) -> R {
     if v >= 0.0 {
         Ok(())
     } else {
-        Err(ScenarioError::new(key, format!("{v} is not allowed: must be zero or a positive number of {unit}")))
+        Err(ScenarioError::new(
+            key,
+            format!("{v} is not allowed: must be zero or a positive number of {unit}"),
+        ))
     }
 }
 
@@ -37,13 +46,19 @@ fn in_range(key: &str, v: f64, lo: f64, hi: f64, what: &str) -> R {
     if (lo..=hi).contains(&v) {
         Ok(())
     } else {
-        Err(ScenarioError::new(key, format!("{v} is not allowed: must be {what}")))
+        Err(ScenarioError::new(
+            key,
+            format!("{v} is not allowed: must be {what}"),
+        ))
     }
 }
 
 fn points(key: &str, pts: &[[f64; 2]], min: usize) -> R {
     if pts.len() < min {
-        return Err(ScenarioError::new(key, format!("has {} points; at least {min} are needed", pts.len())));
+        return Err(ScenarioError::new(
+            key,
+            format!("has {} points; at least {min} are needed", pts.len()),
+        ));
     }
     for (i, p) in pts.iter().enumerate() {
         for (j, c) in p.iter().enumerate() {
@@ -58,44 +73,80 @@ pub fn validate(s: &Scenario) -> R {
     if s.name.trim().is_empty() {
         return Err(ScenarioError::new("name", "must not be empty"));
     }
-    in_range("dt_s", s.dt_s, 1e-4, 0.5, "a control period between 0.0001 and 0.5 s")?;
+    in_range(
+        "dt_s",
+        s.dt_s,
+        1e-4,
+        0.5,
+        "a control period between 0.0001 and 0.5 s",
+    )?;
     positive("duration_s", s.duration_s, "seconds")?;
     positive("step_deadline_s", s.step_deadline_s, "seconds")?;
 
     positive("robot.diameter_m", s.robot.diameter_m, "metres")?;
     positive("robot.wheel_base_m", s.robot.wheel_base_m, "metres")?;
-    positive("robot.max_wheel_speed_mps", s.robot.max_wheel_speed_mps, "m/s")?;
+    positive(
+        "robot.max_wheel_speed_mps",
+        s.robot.max_wheel_speed_mps,
+        "m/s",
+    )?;
 
     if s.laser.beams == 0 || s.laser.beams > MAX_BEAMS {
         return Err(ScenarioError::new(
             "laser.beams",
-            format!("{} is not allowed: must be between 1 and {MAX_BEAMS}", s.laser.beams),
+            format!(
+                "{} is not allowed: must be between 1 and {MAX_BEAMS}",
+                s.laser.beams
+            ),
         ));
     }
     positive("laser.range_max_m", s.laser.range_max_m, "metres")?;
     non_negative("laser.range_noise_sd_m", s.laser.range_noise_sd_m, "metres")?;
 
     positive("tracker.rate_hz", s.tracker.rate_hz, "frames per second")?;
-    non_negative("tracker.position_noise_sd_m", s.tracker.position_noise_sd_m, "metres")?;
-    non_negative("tracker.yaw_noise_sd_rad", s.tracker.yaw_noise_sd_rad, "radians")?;
-    in_range("tracker.dropout_probability", s.tracker.dropout_probability, 0.0, 0.99, "a probability from 0 to 0.99")?;
+    non_negative(
+        "tracker.position_noise_sd_m",
+        s.tracker.position_noise_sd_m,
+        "metres",
+    )?;
+    non_negative(
+        "tracker.yaw_noise_sd_rad",
+        s.tracker.yaw_noise_sd_rad,
+        "radians",
+    )?;
+    in_range(
+        "tracker.dropout_probability",
+        s.tracker.dropout_probability,
+        0.0,
+        0.99,
+        "a probability from 0 to 0.99",
+    )?;
     non_negative("tracker.latency_s", s.tracker.latency_s, "seconds")?;
 
     let f = &s.formation;
     if f.shapes.is_empty() {
-        return Err(ScenarioError::new("formation.shapes", "must name at least one of line, equilateral, right"));
+        return Err(ScenarioError::new(
+            "formation.shapes",
+            "must name at least one of line, equilateral, right",
+        ));
     }
     if !f.shapes.contains(&f.shape) {
         return Err(ScenarioError::new(
             "formation.shape",
-            format!("`{}` is not in formation.shapes; add it there or pick one of those", f.shape.name()),
+            format!(
+                "`{}` is not in formation.shapes; add it there or pick one of those",
+                f.shape.name()
+            ),
         ));
     }
     positive("formation.speed_mps", f.speed_mps, "m/s")?;
     if f.speed_mps > s.robot.max_wheel_speed_mps {
         return Err(ScenarioError::new(
             "formation.speed_mps",
-            format!("{} is not allowed: must not exceed robot.max_wheel_speed_mps ({})", f.speed_mps, s.robot.max_wheel_speed_mps),
+            format!(
+                "{} is not allowed: must not exceed robot.max_wheel_speed_mps ({})",
+                f.speed_mps, s.robot.max_wheel_speed_mps
+            ),
         ));
     }
     points("formation.destination", &[f.destination], 1)?;
@@ -105,10 +156,19 @@ pub fn validate(s: &Scenario) -> R {
     points("leader.waypoints", &s.leader.waypoints, 1)?;
 
     if s.robots.is_empty() {
-        return Err(ScenarioError::new("robots", "no robots: add at least one [[robots]] with pose = [x, y, yaw]"));
+        return Err(ScenarioError::new(
+            "robots",
+            "no robots: add at least one [[robots]] with pose = [x, y, yaw]",
+        ));
     }
     if s.capacity() > MAX_ROBOTS {
-        return Err(ScenarioError::new("robots", format!("{} robots (with spawns) is more than the {MAX_ROBOTS} allowed", s.capacity())));
+        return Err(ScenarioError::new(
+            "robots",
+            format!(
+                "{} robots (with spawns) is more than the {MAX_ROBOTS} allowed",
+                s.capacity()
+            ),
+        ));
     }
     for (i, r) in s.robots.iter().enumerate() {
         for (j, c) in r.pose.iter().enumerate() {
@@ -181,24 +241,65 @@ fn validate_params(s: &Scenario) -> R {
         positive(&format!("params.{name}"), v, "its unit")?;
     }
     if p.spacing_m < s.robot.diameter_m {
-        return Err(ScenarioError::new("params.spacing_m", format!("{} is not allowed: must be at least robot.diameter_m ({})", p.spacing_m, s.robot.diameter_m)));
+        return Err(ScenarioError::new(
+            "params.spacing_m",
+            format!(
+                "{} is not allowed: must be at least robot.diameter_m ({})",
+                p.spacing_m, s.robot.diameter_m
+            ),
+        ));
     }
-    in_range("params.k_scale", p.k_scale, 0.5, 1.0, "a per-step factor in [0.5, 1]")?;
-    in_range("params.k_scale_min", p.k_scale_min, 0.05, 1.0, "a fraction in [0.05, 1]")?;
-    in_range("params.theta_side_rad", p.theta_side_rad, 0.0, core::f64::consts::FRAC_PI_2, "an angle in [0, pi/2] rad")?;
+    in_range(
+        "params.k_scale",
+        p.k_scale,
+        0.5,
+        1.0,
+        "a per-step factor in [0.5, 1]",
+    )?;
+    in_range(
+        "params.k_scale_min",
+        p.k_scale_min,
+        0.05,
+        1.0,
+        "a fraction in [0.05, 1]",
+    )?;
+    in_range(
+        "params.theta_side_rad",
+        p.theta_side_rad,
+        0.0,
+        core::f64::consts::FRAC_PI_2,
+        "an angle in [0, pi/2] rad",
+    )?;
     if p.omega_min > p.omega_max {
-        return Err(ScenarioError::new("params.omega_min", format!("{} is not allowed: must not exceed params.omega_max ({})", p.omega_min, p.omega_max)));
+        return Err(ScenarioError::new(
+            "params.omega_min",
+            format!(
+                "{} is not allowed: must not exceed params.omega_max ({})",
+                p.omega_min, p.omega_max
+            ),
+        ));
     }
     if !(p.r_stop_m <= p.r_wf_m && p.r_wf_m <= p.r_avoid_m) {
-        return Err(ScenarioError::new("params.r_wf_m", "zones must nest: r_stop_m <= r_wf_m <= r_avoid_m"));
+        return Err(ScenarioError::new(
+            "params.r_wf_m",
+            "zones must nest: r_stop_m <= r_wf_m <= r_avoid_m",
+        ));
     }
     Ok(())
 }
 
 fn validate_obstacle(key: &str, o: &super::ObstacleSpec) -> R {
-    let kinds = [o.polyline.is_some(), o.polygon.is_some(), o.funnel.is_some(), o.circle.is_some()];
+    let kinds = [
+        o.polyline.is_some(),
+        o.polygon.is_some(),
+        o.funnel.is_some(),
+        o.circle.is_some(),
+    ];
     if kinds.iter().filter(|&&k| k).count() != 1 {
-        return Err(ScenarioError::new(key, "an obstacle takes exactly one of polyline, polygon, funnel, circle"));
+        return Err(ScenarioError::new(
+            key,
+            "an obstacle takes exactly one of polyline, polygon, funnel, circle",
+        ));
     }
     if let Some(pts) = &o.polyline {
         points(&format!("{key}.polyline"), pts, 2)?;
@@ -215,7 +316,13 @@ fn validate_obstacle(key: &str, o: &super::ObstacleSpec) -> R {
         positive(&k("taper_m"), f.taper_m, "metres")?;
         non_negative(&k("throat_m"), f.throat_m, "metres")?;
         if f.path_width_m > f.mouth_width_m {
-            return Err(ScenarioError::new(k("path_width_m"), format!("{} is not allowed: must not exceed mouth_width_m ({})", f.path_width_m, f.mouth_width_m)));
+            return Err(ScenarioError::new(
+                k("path_width_m"),
+                format!(
+                    "{} is not allowed: must not exceed mouth_width_m ({})",
+                    f.path_width_m, f.mouth_width_m
+                ),
+            ));
         }
     }
     if let Some(c) = &o.circle {
