@@ -331,3 +331,6 @@ fn decode_bids(msgs: &[Bids], epoch: u32, step: u64) -> Vec<Bid> {
     }
     out
 }
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,210 @@
+//! Agents driven directly, several in one test, with hand-made inputs.
+
+use super::*;
+use crate::assignment::Phase;
+use glam::DVec2;
+use proptest::prelude::*;
+use shared_types::scenario::{parse, Scenario};
+
+const SCENARIO: &str = r#"
+name = "agents"
+[formation]
+shape = "equilateral"
+destination = [5.0, 0.0]
+[leader]
+waypoints = [[0.0, 0.0], [5.0, 0.0]]
+[[robots]]
+pose = [-0.312, 0.18, 0.0]
+[[robots]]
+pose = [0.0, 0.0, 0.0]
+[[robots]]
+pose = [-0.312, -0.18, 0.0]
+"#;
+
+fn scenario() -> Scenario {
+    parse(SCENARIO, &[]).unwrap()
+}
+
+const OPEN: [f32; 360] = [f32::INFINITY; 360];
+
+fn scan() -> ScanView<'static> {
+    ScanView {
+        angle_min_rad: -core::f64::consts::PI,
+        angle_increment_rad: core::f64::consts::TAU / 360.0,
+        ranges_m: &OPEN,
+    }
+}
+
+/// Steps every agent once with the same markers and what they all sent the step before.
+fn step_all(
+    agents: &mut [Agent],
+    k: u64,
+    markers: &[Option<Pose>],
+    bids: &mut Vec<Bids>,
+    flags: &mut Vec<Flags>,
+) -> Vec<Outputs> {
+    let heard_bids = bids.clone();
+    let heard_flags = flags.clone();
+    let outs: Vec<Outputs> = agents
+        .iter_mut()
+        .map(|a| {
+            a.step(&Inputs {
+                step: k,
+                t_s: k as f64 * 0.02,
+                scan: scan(),
+                markers,
+                bids: &heard_bids,
+                flags: &heard_flags,
+            })
+        })
+        .collect();
+    bids.extend(outs.iter().filter_map(|o| o.bids));
+    flags.extend(outs.iter().map(|o| o.flags));
+    outs
+}
+
+#[test]
+fn every_agent_reaches_the_same_assignment_without_a_coordinator() {
+    let s = scenario();
+    let mut agents: Vec<Agent> = (0..3)
+        .map(|i| Agent::new(AgentConfig::from_scenario(&s, i)))
+        .collect();
+    let markers: Vec<Option<Pose>> = s.robots.iter().map(|r| Some(r.pose())).collect();
+    let (mut bids, mut flags) = (vec![], vec![]);
+    for k in 0..4 {
+        step_all(&mut agents, k, &markers, &mut bids, &mut flags);
+    }
+    let first = agents[0].assignment().clone();
+    assert_eq!(first.phase, Phase::Done);
+    // Robot 1 is nearest the destination: it leads.
+    assert_eq!(first.leader(), Some(1));
+    // Robot 0 (behind-left) takes FP1 (behind-left of the FL), robot 2 FP2.
+    assert_eq!(first.robot_of_fp, vec![Some(1), Some(0), Some(2)]);
+    for a in &agents {
+        assert_eq!(a.assignment(), &first);
+    }
+    let adj = first.adjacency(3);
+    assert_eq!((adj[(0, 1)], adj[(2, 1)], adj[(2, 0)]), (1, 1, 1));
+}
+
+#[test]
+fn a_bid_counts_only_the_leaders_in_sight() {
+    let s = scenario();
+    let mut a = Agent::new(AgentConfig::from_scenario(&s, 2));
+    // Elect robot 1 and give FP1 to robot 0 by hand: FP2's LLs are the FL (robot 1) and robot 0.
+    a.assignment.resolve(&[
+        Bid {
+            robot: 1,
+            shape: ShapeKind::Equilateral,
+            fp: 0,
+            cost_m: 1.0,
+        },
+        Bid {
+            robot: 0,
+            shape: ShapeKind::Equilateral,
+            fp: 0,
+            cost_m: 2.0,
+        },
+        Bid {
+            robot: 2,
+            shape: ShapeKind::Equilateral,
+            fp: 0,
+            cost_m: 3.0,
+        },
+    ]);
+    a.assignment.resolve(&[Bid {
+        robot: 0,
+        shape: ShapeKind::Equilateral,
+        fp: 1,
+        cost_m: 0.0,
+    }]);
+    a.own = Some(Pose::new(-0.312, -0.18, 0.0));
+    // Robot 2 sees robot 0 where FP2 wants it (0.36 m to its left) but the FL 0.05 m off.
+    let h = 0.36 * 3f64.sqrt() / 2.0;
+    let seen = [
+        Sighting {
+            robot: 0,
+            rel_m: DVec2::new(0.0, 0.36),
+        },
+        Sighting {
+            robot: 1,
+            rel_m: DVec2::new(h + 0.05, 0.18),
+        },
+    ];
+    let b = a.make_bids(7, &seen).unwrap();
+    assert_eq!(b.entries()[0].fp, 2);
+    // Mean of 0.0 (robot 0) and 0.05 (the FL).
+    assert!((b.entries()[0].cost_m as f64 - 0.025).abs() < 1e-6);
+    // With the FL beyond R_scan only robot 0 counts.
+    let b = a.make_bids(7, &seen[..1]).unwrap();
+    assert!((b.entries()[0].cost_m as f64).abs() < 1e-6);
+    // With neither in sight the robot cannot bid.
+    assert!(a.make_bids(7, &[]).is_none());
+}
+
+#[test]
+fn followers_keep_pace_once_assigned() {
+    let s = scenario();
+    let mut agents: Vec<Agent> = (0..3)
+        .map(|i| Agent::new(AgentConfig::from_scenario(&s, i)))
+        .collect();
+    let markers: Vec<Option<Pose>> = s.robots.iter().map(|r| Some(r.pose())).collect();
+    let (mut bids, mut flags) = (vec![], vec![]);
+    let mut outs = vec![];
+    for k in 0..6 {
+        outs = step_all(&mut agents, k, &markers, &mut bids, &mut flags);
+    }
+    // The FL drives at the formation speed; followers at their FPs match it.
+    assert!((outs[1].v_mps - 0.07).abs() < 1e-9, "FL {}", outs[1].v_mps);
+    for i in [0, 2] {
+        assert!(
+            (outs[i].v_mps - 0.07).abs() < 0.01,
+            "follower {i}: {}",
+            outs[i].v_mps
+        );
+        assert!(outs[i].omega_radps.abs() < 0.05);
+        assert!(outs[i].status.d_error_m < 0.002);
+    }
+}
+
+fn garbage() -> impl Strategy<Value = f64> {
+    prop_oneof![
+        Just(f64::NAN),
+        Just(f64::INFINITY),
+        Just(f64::NEG_INFINITY),
+        -1e6f64..1e6,
+        -2.0f64..2.0
+    ]
+}
+
+proptest! {
+    /// Whatever arrives (NaN, infinities, wild values in markers, scans, flags and bids), the
+    /// command is finite and within the wheel limits.
+    #[test]
+    fn commands_stay_finite_and_within_limits(
+        xs in proptest::collection::vec((garbage(), garbage(), garbage()), 3),
+        ranges in proptest::collection::vec(prop_oneof![Just(f32::NAN), Just(f32::INFINITY), 0.0f32..2.0], 360),
+        heading in garbage(), speed in garbage(), cost in garbage(), steps in 1u64..8,
+    ) {
+        let s = scenario();
+        let cfg = AgentConfig::from_scenario(&s, 0);
+        let limit = cfg.max_wheel_speed_mps;
+        let half_base = cfg.wheel_base_m / 2.0;
+        let mut a = Agent::new(cfg);
+        let markers: Vec<Option<Pose>> = xs.iter().map(|&(x, y, yaw)| Some(Pose { x, y, yaw })).collect();
+        let scan = ScanView { angle_min_rad: -core::f64::consts::PI, angle_increment_rad: core::f64::consts::TAU / 360.0, ranges_m: &ranges };
+        let mut bids = vec![];
+        for r in 0..3u16 {
+            let mut b = Bids { step: 0, epoch: 0, robot: r, ..Bids::default() };
+            b.push(BidEntry { fp: 0, shape: 1, _pad: 0, cost_m: if r == 1 { cost as f32 } else { 9.0 } });
+            bids.push(b);
+        }
+        let flags = vec![Flags { step: 0, robot: 1, bits: FLAG_LEADER, heading_rad: heading, speed_mps: speed, ..Flags::default() }];
+        for k in 0..steps {
+            let out = a.step(&Inputs { step: k, t_s: 0.0, scan, markers: &markers, bids: &bids, flags: &flags });
+            prop_assert!(out.v_mps.is_finite() && out.omega_radps.is_finite());
+            let (l, r) = (out.v_mps - out.omega_radps * half_base, out.v_mps + out.omega_radps * half_base);
+            prop_assert!(l.abs() <= limit + 1e-9 && r.abs() <= limit + 1e-9, "wheels {l} {r}");
+        }
+    }
+}
