@@ -18,7 +18,7 @@ use shared_types::msg::world_to_agent::Scan;
 use shared_types::msg::READY_STEP;
 use shared_types::process::{termination_requested, ChildArgs};
 use shared_types::scenario::Mode;
-use shared_types::services::{create_node, OpenError, Run};
+use shared_types::services::{create_node, OpenError, PortResult, Run};
 use std::collections::VecDeque;
 use std::time::Duration;
 
@@ -30,13 +30,6 @@ const STARTUP_POLL: Duration = Duration::from_millis(10);
 const MARKER_HISTORY: usize = 8;
 /// Steps of bids and flags kept (rounds still to resolve, the newest flags of each robot).
 const BID_HISTORY_STEPS: u64 = 16;
-
-fn port_error(e: &dyn core::fmt::Debug) -> OpenError {
-    OpenError::Service {
-        name: "robot-agent ports".into(),
-        reason: format!("{e:?}"),
-    }
-}
 
 /// Runs agent `args.robot` until the run ends or SIGINT/SIGTERM.
 pub fn run(args: &ChildArgs) -> Result<(), OpenError> {
@@ -50,54 +43,18 @@ pub fn run(args: &ChildArgs) -> Result<(), OpenError> {
     };
     let run = Run::new(&args.run_id, scenario.capacity());
     let node = create_node(&args.run_id, &format!("agent-{me}"))?;
-    let scan_sub = run
-        .scan(&node, me)?
-        .subscriber_builder()
-        .create()
-        .map_err(|e| port_error(&e))?;
-    let wake = run
-        .wake(&node, me)?
-        .listener_builder()
-        .create()
-        .map_err(|e| port_error(&e))?;
-    let cmd_pub = run
-        .cmd(&node, me)?
-        .publisher_builder()
-        .create()
-        .map_err(|e| port_error(&e))?;
-    let cmd_event = run
-        .cmd_event(&node)?
-        .notifier_builder()
-        .create()
-        .map_err(|e| port_error(&e))?;
-    let markers_sub = run
-        .markers(&node)?
-        .subscriber_builder()
-        .create()
-        .map_err(|e| port_error(&e))?;
+    let scan_sub = run.scan(&node, me)?.subscriber_builder().create().port()?;
+    let wake = run.wake(&node, me)?.listener_builder().create().port()?;
+    let cmd_pub = run.cmd(&node, me)?.publisher_builder().create().port()?;
+    let cmd_event = run.cmd_event(&node)?.notifier_builder().create().port()?;
+    let markers_sub = run.markers(&node)?.subscriber_builder().create().port()?;
     let bids_service = run.bids(&node)?;
-    let bids_pub = bids_service
-        .publisher_builder()
-        .create()
-        .map_err(|e| port_error(&e))?;
-    let bids_sub = bids_service
-        .subscriber_builder()
-        .create()
-        .map_err(|e| port_error(&e))?;
+    let bids_pub = bids_service.publisher_builder().create().port()?;
+    let bids_sub = bids_service.subscriber_builder().create().port()?;
     let flags_service = run.flags(&node)?;
-    let flags_pub = flags_service
-        .publisher_builder()
-        .create()
-        .map_err(|e| port_error(&e))?;
-    let flags_sub = flags_service
-        .subscriber_builder()
-        .create()
-        .map_err(|e| port_error(&e))?;
-    let status_pub = run
-        .status(&node, me)?
-        .publisher_builder()
-        .create()
-        .map_err(|e| port_error(&e))?;
+    let flags_pub = flags_service.publisher_builder().create().port()?;
+    let flags_sub = flags_service.subscriber_builder().create().port()?;
+    let status_pub = run.status(&node, me)?.publisher_builder().create().port()?;
 
     // Hello: world-sim starts stepping once every agent has said it is listening. Said again
     // until the first scan comes, since world-sim may not have been connected to hear it.
@@ -121,8 +78,8 @@ pub fn run(args: &ChildArgs) -> Result<(), OpenError> {
             return Ok(());
         }
         if last_step.is_none() && scan.is_none() {
-            cmd_pub.send_copy(hello).map_err(|e| port_error(&e))?;
-            cmd_event.notify().map_err(|e| port_error(&e))?;
+            cmd_pub.send_copy(hello).port()?;
+            cmd_event.notify().port()?;
         }
         let wait = if last_step.is_none() {
             STARTUP_POLL

@@ -33,6 +33,19 @@ pub enum OpenError {
     Node(String),
     /// iceoryx2 refused to open or create the service.
     Service { name: String, reason: String },
+    /// iceoryx2 refused to create a port (publisher, subscriber, notifier, listener) or to send.
+    Port(String),
+}
+
+/// Turns any iceoryx2 port error into an [`OpenError::Port`]: `builder.create().port()?`.
+pub trait PortResult<T> {
+    fn port(self) -> Result<T, OpenError>;
+}
+
+impl<T, E: core::fmt::Debug> PortResult<T> for Result<T, E> {
+    fn port(self) -> Result<T, OpenError> {
+        self.map_err(|e| OpenError::Port(format!("{e:?}")))
+    }
 }
 
 impl fmt::Display for OpenError {
@@ -43,6 +56,7 @@ impl fmt::Display for OpenError {
             OpenError::Service { name, reason } => {
                 write!(f, "cannot open service `{name}`: {reason}")
             }
+            OpenError::Port(reason) => write!(f, "cannot create an iceoryx2 port: {reason}"),
         }
     }
 }

@@ -9,7 +9,7 @@ use shared_types::msg::agent_to_launcher::Status;
 use shared_types::msg::world_to_observers::Truth;
 use shared_types::process::termination_requested;
 use shared_types::scenario::Scenario;
-use shared_types::services::{create_node, OpenError, Run};
+use shared_types::services::{create_node, OpenError, PortResult, Run};
 use std::collections::VecDeque;
 use std::path::{Path, PathBuf};
 use std::process::Child;
@@ -82,13 +82,6 @@ const STARTUP_LIMIT: Duration = Duration::from_secs(30);
 /// How long the launcher waits on the truth event before checking on the processes.
 const POLL: Duration = Duration::from_millis(100);
 
-fn port_error(e: &dyn core::fmt::Debug) -> OpenError {
-    OpenError::Service {
-        name: "launcher ports".into(),
-        reason: format!("{e:?}"),
-    }
-}
-
 /// Runs `s` to its end and writes the report.
 pub fn run(s: &Scenario, opts: &RunOptions) -> Result<RunOutcome, RunError> {
     let wall = Instant::now();
@@ -102,23 +95,10 @@ pub fn run(s: &Scenario, opts: &RunOptions) -> Result<RunOutcome, RunError> {
     let node = create_node(&opts.run_id, "launcher")?;
     // Whatever a killed run left behind goes now, before this run opens its services.
     node.try_cleanup_dead_nodes();
-    let truth = run
-        .truth(&node)?
-        .subscriber_builder()
-        .create()
-        .map_err(|e| port_error(&e))?;
-    let truth_event = run
-        .truth_event(&node)?
-        .listener_builder()
-        .create()
-        .map_err(|e| port_error(&e))?;
+    let truth = run.truth(&node)?.subscriber_builder().create().port()?;
+    let truth_event = run.truth_event(&node)?.listener_builder().create().port()?;
     let statuses = (0..run.agents)
-        .map(|i| {
-            run.status(&node, i)?
-                .subscriber_builder()
-                .create()
-                .map_err(|e| port_error(&e))
-        })
+        .map(|i| run.status(&node, i)?.subscriber_builder().create().port())
         .collect::<Result<Vec<_>, _>>()?;
 
     let mut children = Children::start(s, opts, &scenario_path)?;

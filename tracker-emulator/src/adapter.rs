@@ -1,12 +1,12 @@
 //! The tracker process: wakes on each `world/truth`, shows it to the [`Camera`], publishes what
 //! the camera delivered as of that step on `tracker/markers`, and wakes every agent.
 
-use crate::camera::{Camera, CameraParams};
+use crate::camera::Camera;
 use shared_types::geometry::Pose;
 use shared_types::msg::tracker_to_agent::{Marker, Markers};
 use shared_types::msg::world_to_observers::{Truth, SLOT_EMPTY};
 use shared_types::process::{termination_requested, ChildArgs};
-use shared_types::services::{create_node, OpenError, Run};
+use shared_types::services::{create_node, OpenError, PortResult, Run};
 use std::time::Duration;
 
 /// How long to wait for world-sim before checking for a stop request again.
@@ -17,35 +17,14 @@ pub fn run(args: &ChildArgs) -> Result<(), OpenError> {
     let scenario = args.load_scenario("tracker-emulator");
     let run = Run::new(&args.run_id, scenario.capacity());
     let node = create_node(&args.run_id, "tracker")?;
-    let service_error = |e: &dyn core::fmt::Debug| OpenError::Service {
-        name: "tracker ports".into(),
-        reason: format!("{e:?}"),
-    };
-    let truth = run
-        .truth(&node)?
-        .subscriber_builder()
-        .create()
-        .map_err(|e| service_error(&e))?;
-    let truth_event = run
-        .truth_event(&node)?
-        .listener_builder()
-        .create()
-        .map_err(|e| service_error(&e))?;
-    let markers = run
-        .markers(&node)?
-        .publisher_builder()
-        .create()
-        .map_err(|e| service_error(&e))?;
+    let truth = run.truth(&node)?.subscriber_builder().create().port()?;
+    let truth_event = run.truth_event(&node)?.listener_builder().create().port()?;
+    let markers = run.markers(&node)?.publisher_builder().create().port()?;
     let wakes = (0..run.agents)
-        .map(|i| {
-            run.wake(&node, i)?
-                .notifier_builder()
-                .create()
-                .map_err(|e| service_error(&e))
-        })
+        .map(|i| run.wake(&node, i)?.notifier_builder().create().port())
         .collect::<Result<Vec<_>, _>>()?;
 
-    let mut camera = Camera::new(CameraParams::from(&scenario.tracker), scenario.seed);
+    let mut camera = Camera::new(scenario.tracker.clone(), scenario.seed);
     let mut poses: Vec<Option<Pose>> = Vec::with_capacity(run.agents);
     loop {
         if termination_requested() {

@@ -1,51 +1,13 @@
 //! The camera's noise model: frames at `rate_hz`, Gaussian position and yaw noise, markers
-//! that go missing, and a delivery delay.
+//! that go missing, and a delivery delay, as the scenario's [`TrackerSpec`] sets them.
 
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
 use shared_types::geometry::{wrap_angle, Pose};
 use shared_types::noise::{stream, Source};
+use shared_types::scenario::TrackerSpec;
 use std::collections::VecDeque;
-
-/// What the camera does. SI units.
-#[derive(Clone, Debug, PartialEq)]
-pub struct CameraParams {
-    /// Frames per second (50).
-    pub rate_hz: f64,
-    /// Position noise per axis, standard deviation, m (0.002).
-    pub position_noise_sd_m: f64,
-    /// Yaw noise, standard deviation, rad (0.01).
-    pub yaw_noise_sd_rad: f64,
-    /// Probability that a marker is missing from a frame (0).
-    pub dropout_probability: f64,
-    /// Capture-to-delivery delay, s (0).
-    pub latency_s: f64,
-}
-
-impl Default for CameraParams {
-    fn default() -> Self {
-        Self {
-            rate_hz: 50.0,
-            position_noise_sd_m: 0.002,
-            yaw_noise_sd_rad: 0.01,
-            dropout_probability: 0.0,
-            latency_s: 0.0,
-        }
-    }
-}
-
-impl From<&shared_types::scenario::TrackerSpec> for CameraParams {
-    fn from(t: &shared_types::scenario::TrackerSpec) -> Self {
-        Self {
-            rate_hz: t.rate_hz,
-            position_noise_sd_m: t.position_noise_sd_m,
-            yaw_noise_sd_rad: t.yaw_noise_sd_rad,
-            dropout_probability: t.dropout_probability,
-            latency_s: t.latency_s,
-        }
-    }
-}
 
 /// One frame: a detection (or `None`) per robot.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -57,7 +19,7 @@ pub struct Frame {
 
 /// The camera's state: its random streams, the next capture, frames not yet delivered.
 pub struct Camera {
-    params: CameraParams,
+    params: TrackerSpec,
     next_frame: u64,
     pending: VecDeque<Frame>,
     delivered: Option<Frame>,
@@ -70,7 +32,7 @@ pub struct Camera {
 const EPS_S: f64 = 1e-6;
 
 impl Camera {
-    pub fn new(params: CameraParams, seed: u64) -> Self {
+    pub fn new(params: TrackerSpec, seed: u64) -> Self {
         Self {
             params,
             next_frame: 0,
@@ -138,7 +100,7 @@ mod tests {
 
     #[test]
     fn noise_statistics_match_the_parameters() {
-        let mut cam = Camera::new(CameraParams::default(), 3);
+        let mut cam = Camera::new(TrackerSpec::default(), 3);
         let t = truth(4);
         let (mut ex, mut ex2, mut ey2, mut n) = (0.0, 0.0, 0.0, 0.0);
         for k in 0..5000 {
@@ -161,7 +123,7 @@ mod tests {
     #[test]
     fn same_seed_same_frames() {
         let run = |seed| {
-            let mut cam = Camera::new(CameraParams::default(), seed);
+            let mut cam = Camera::new(TrackerSpec::default(), seed);
             (0..10)
                 .map(|k| cam.observe(k as f64 * 0.02, &truth(3)).unwrap().clone())
                 .collect::<Vec<_>>()
@@ -172,7 +134,7 @@ mod tests {
 
     #[test]
     fn dropouts_happen_at_the_set_rate() {
-        let params = CameraParams {
+        let params = TrackerSpec {
             dropout_probability: 0.2,
             ..Default::default()
         };
@@ -189,7 +151,7 @@ mod tests {
 
     #[test]
     fn latency_delays_delivery() {
-        let params = CameraParams {
+        let params = TrackerSpec {
             latency_s: 0.05,
             position_noise_sd_m: 0.0,
             yaw_noise_sd_rad: 0.0,
@@ -210,7 +172,7 @@ mod tests {
 
     #[test]
     fn slower_camera_holds_frames() {
-        let params = CameraParams {
+        let params = TrackerSpec {
             rate_hz: 10.0,
             ..Default::default()
         };
@@ -226,7 +188,7 @@ mod tests {
 
     #[test]
     fn empty_slots_stay_empty() {
-        let mut cam = Camera::new(CameraParams::default(), 1);
+        let mut cam = Camera::new(TrackerSpec::default(), 1);
         let f = cam.observe(0.0, &[None, Some(Pose::default())]).unwrap();
         assert!(f.markers[0].is_none());
         assert!(f.markers[1].is_some());

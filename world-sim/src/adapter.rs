@@ -22,7 +22,7 @@ use shared_types::msg::READY_STEP;
 use shared_types::noise::{stream, Source};
 use shared_types::process::{termination_requested, ChildArgs};
 use shared_types::scenario::{Mode, Scenario};
-use shared_types::services::{create_node, OpenError, Run, Svc};
+use shared_types::services::{create_node, OpenError, PortResult, Run, Svc};
 use std::time::{Duration, Instant};
 
 /// How long the world waits for every agent and observer to come up.
@@ -33,13 +33,6 @@ const POLL: Duration = Duration::from_millis(100);
 const TRUTH_OBSERVERS: usize = 2;
 /// Longest the world waits on a full truth buffer (the launcher behind) before dropping.
 const TRUTH_BACKPRESSURE_LIMIT: Duration = Duration::from_secs(10);
-
-fn port_error(e: &dyn core::fmt::Debug) -> OpenError {
-    OpenError::Service {
-        name: "world-sim ports".into(),
-        reason: format!("{e:?}"),
-    }
-}
 
 /// Why the world stopped early.
 #[derive(Debug)]
@@ -108,39 +101,16 @@ pub fn run(args: &ChildArgs) -> Result<(), WorldError> {
             }
         })
         .create()
-        .map_err(|e| port_error(&e))?;
-    let truth_event = run
-        .truth_event(&node)?
-        .notifier_builder()
-        .create()
-        .map_err(|e| port_error(&e))?;
-    let cmd_event = run
-        .cmd_event(&node)?
-        .listener_builder()
-        .create()
-        .map_err(|e| port_error(&e))?;
+        .port()?;
+    let truth_event = run.truth_event(&node)?.notifier_builder().create().port()?;
+    let cmd_event = run.cmd_event(&node)?.listener_builder().create().port()?;
     let mut scans = Vec::with_capacity(run.agents);
     let mut wakes = Vec::with_capacity(run.agents);
     let mut cmds_in = Vec::with_capacity(run.agents);
     for i in 0..run.agents {
-        scans.push(
-            run.scan(&node, i)?
-                .publisher_builder()
-                .create()
-                .map_err(|e| port_error(&e))?,
-        );
-        wakes.push(
-            run.wake(&node, i)?
-                .notifier_builder()
-                .create()
-                .map_err(|e| port_error(&e))?,
-        );
-        cmds_in.push(
-            run.cmd(&node, i)?
-                .subscriber_builder()
-                .create()
-                .map_err(|e| port_error(&e))?,
-        );
+        scans.push(run.scan(&node, i)?.publisher_builder().create().port()?);
+        wakes.push(run.wake(&node, i)?.notifier_builder().create().port()?);
+        cmds_in.push(run.cmd(&node, i)?.subscriber_builder().create().port()?);
     }
 
     let (params, laser) = world_params(&s);
@@ -248,29 +218,26 @@ pub fn run(args: &ChildArgs) -> Result<(), WorldError> {
                     }
                 }
             }
-            let active: Vec<usize> = (0..n)
-                .filter(|&i| world.robots[i].slot == SLOT_ACTIVE)
-                .collect();
+            let active = |i: &usize| world.robots[*i].slot == SLOT_ACTIVE;
             if lockstep {
-                if active.iter().all(|&i| answered[i]) {
+                if (0..n).filter(active).all(|i| answered[i]) {
                     break;
                 }
                 let waited = step_start.elapsed();
                 if waited >= deadline {
-                    for &i in active.iter().filter(|&&i| !answered[i]) {
-                        world.stop_robot(i);
-                    }
+                    let silent: Vec<usize> =
+                        (0..n).filter(|i| active(i) && !answered[*i]).collect();
+                    silent.into_iter().for_each(|i| world.stop_robot(i));
                     break;
                 }
                 let _ = cmd_event.timed_wait(|_| {}, (deadline - waited).min(POLL));
             } else {
                 let now = Instant::now();
                 if now >= wake_at {
-                    for &i in &active {
-                        if now.duration_since(last_heard[i]) > deadline {
-                            world.stop_robot(i);
-                        }
-                    }
+                    let silent: Vec<usize> = (0..n)
+                        .filter(|i| active(i) && now.duration_since(last_heard[*i]) > deadline)
+                        .collect();
+                    silent.into_iter().for_each(|i| world.stop_robot(i));
                     break;
                 }
                 let _ = cmd_event.timed_wait(|_| {}, (wake_at - now).min(POLL));
