@@ -1,20 +1,34 @@
-//! One control step of one robot: sense, take part in the assignment, control, report.
+//! One control step of one robot: sense, take part in the formation, control, avoid, report.
 //!
-//! Pure: the step's inputs (scan, markers, the bids and flags heard from the previous step)
-//! and its stamp come in as arguments; the command, the bids, the flags and the status go
-//! out. The iceoryx2 adapter owns the ports and calls [`Agent::step`].
+//! Pure: the step's inputs (scan, markers, the bids and flags heard) and its stamp come in as
+//! arguments; the command, the bids, the flags and the status go out. The iceoryx2 adapter
+//! owns the ports and calls [`Agent::step`].
+//!
+//! The command is built in layers, as in the paper: the FL's pursuit of its waypoints or a
+//! follower's VC and AVC (eqs. 4-7); the slow-down and the turn away from objects (eqs. 8-13),
+//! which overrides the AVC; wall following, which overrides the slow-down; escape, which
+//! overrides everything while it lasts.
 
 use crate::angular::angular_velocity;
 use crate::assignment::{Assignment, Bid, Phase};
+use crate::avoidance::{slow_down, turn_away};
 use crate::config::AgentConfig;
 use crate::cost::{bid_cost, body_to_formation, fp_error, FpError};
+use crate::escape::{escape_cmd, Escape};
+use crate::formation::{Change, Formation, Heard};
 use crate::leader::{leader_cmd, path, LeaderState};
-use crate::perception::{sightings, ScanView, Sighting};
+use crate::perception::{is_free, objects, sightings, Object, ScanView, Sighting};
+use crate::scaling::min_scale;
 use crate::velocity::velocity;
+use crate::wall_follow::{should_follow, wall_speed};
 use glam::DVec2;
 use shared_types::geometry::{wrap_angle, Pose};
-use shared_types::msg::agent_to_agent::{BidEntry, Bids, Flags, FLAG_LEADER};
-use shared_types::msg::agent_to_launcher::{Status, MODE_NORMAL, MODE_UNASSIGNED};
+use shared_types::msg::agent_to_agent::{
+    BidEntry, Bids, Flags, FLAG_LEADER, FLAG_OBSTACLE_IN_AVOID, FLAG_OBSTACLE_IN_SCAN,
+};
+use shared_types::msg::agent_to_launcher::{
+    Status, MODE_AVOIDING, MODE_ESCAPING, MODE_NORMAL, MODE_UNASSIGNED, MODE_WALL_FOLLOWING,
+};
 use shared_types::shape::ShapeKind;
 
 /// What the robot has at step `step`.
@@ -42,6 +56,8 @@ pub struct Outputs {
     pub bids: Option<Bids>,
     pub flags: Flags,
     pub status: Status,
+    /// What happened to the formation in this step.
+    pub changes: Vec<Change>,
 }
 
 /// The formation's motion as the FL broadcasts it.
@@ -56,52 +72,66 @@ struct FormationMotion {
 pub struct Agent {
     cfg: AgentConfig,
     path: Vec<DVec2>,
-    epoch: u32,
-    assignment: Assignment,
+    formation: Formation,
     leader: LeaderState,
     /// Own pose: the last marker, carried forward by the commands while markers are missing.
     own: Option<Pose>,
     last_cmd: (f64, f64),
     motion: Option<FormationMotion>,
-    /// Step at which the bids of the open assignment round were sent.
-    round_step: Option<u64>,
+    escape: Escape,
+    /// Where the FP was when an LL was last in sight, carried along with the formation's
+    /// motion while none is (world frame, m).
+    last_fp: Option<DVec2>,
 }
 
 impl Agent {
     pub fn new(cfg: AgentConfig) -> Self {
         let path = path(&cfg.waypoints, cfg.destination);
-        let assignment = Assignment::new(cfg.shape, cfg.params.spacing_m);
+        let min = min_scale(&cfg.params, 2.0 * cfg.radius_m);
+        let formation = Formation::new(
+            cfg.shape,
+            cfg.shapes.clone(),
+            cfg.params.spacing_m,
+            min,
+            cfg.round_lag_steps,
+        );
         Self {
             cfg,
             path,
-            epoch: 0,
-            assignment,
+            formation,
             leader: LeaderState::default(),
             own: None,
             last_cmd: (0.0, 0.0),
             motion: None,
-            round_step: None,
+            escape: Escape::default(),
+            last_fp: None,
         }
     }
 
+    /// The assignment in use.
     pub fn assignment(&self) -> &Assignment {
-        &self.assignment
+        &self.formation.current
+    }
+
+    pub fn formation(&self) -> &Formation {
+        &self.formation
     }
 
     pub fn step(&mut self, inp: &Inputs) -> Outputs {
         let me = self.cfg.robot;
         self.update_own_pose(inp.markers.get(me).copied().flatten());
-        self.hear_flags(inp.flags);
-        // A round is resolved `round_lag_steps` after its bids went out, from the bids stamped
-        // with that step: every agent resolves the same rounds over the same bids.
-        if let Some(sent) = self
-            .round_step
-            .filter(|&s| inp.step >= s + self.cfg.round_lag_steps)
-        {
-            self.assignment
-                .resolve(&decode_bids(inp.bids, self.epoch, sent));
-            self.round_step = None;
-        }
+        self.hear_leader(inp.flags);
+        let heard = hear_obstacles(inp.flags);
+        let decode = |epoch: u32, step: u64| decode_bids(inp.bids, epoch, step);
+        let changes = self.formation.step(
+            inp.step,
+            inp.t_s,
+            self.cfg.dt_s,
+            heard,
+            &decode,
+            &self.cfg.params,
+        );
+
         let seen = match self.own {
             Some(own) => sightings(
                 me,
@@ -113,34 +143,41 @@ impl Agent {
             ),
             None => vec![],
         };
-        let mut bids = None;
-        // Rounds start on a grid of steps every agent knows, so agents that started a step
-        // apart still bid in the same rounds.
-        let on_grid = inp.step.is_multiple_of(self.cfg.round_lag_steps.max(1));
-        if self.round_step.is_none() && on_grid && self.assignment.phase != Phase::Done {
-            self.round_step = Some(inp.step);
-            bids = self.make_bids(inp.step, &seen);
-        }
+        let objs = objects(&inp.scan, &seen, self.cfg.radius_m, self.cfg.r_scan_m);
+        let bids = if self.formation.round_opened_at(inp.step) {
+            self.make_bids(inp.step, &inp.scan, &seen)
+        } else {
+            None
+        };
 
         let mut status = Status {
             step: inp.step,
             robot: me as u16,
-            epoch: self.epoch,
-            shape: self.assignment.kind.code(),
+            epoch: self.formation.epoch,
+            shape: self.formation.current.kind.code(),
+            scale: self.formation.scale,
             ..Status::default()
         };
-        let (v, w) = self.control(&seen, &mut status);
+        let (v, w) = self.control(inp.t_s, &seen, &objs, &mut status);
         let (v, w) = self.cfg.limit(v, w);
         self.last_cmd = (v, w);
         status.v_mps = v;
         status.omega_radps = w;
 
+        let obstacles = objs.iter().filter(|o| !o.is_robot);
         let mut flags = Flags {
             step: inp.step,
             robot: me as u16,
-            epoch: self.epoch,
+            epoch: self.formation.epoch,
             ..Flags::default()
         };
+        for o in obstacles {
+            flags.bits |= FLAG_OBSTACLE_IN_SCAN;
+            if o.distance_m <= self.cfg.params.r_avoid_m {
+                flags.bits |= FLAG_OBSTACLE_IN_AVOID;
+            }
+        }
+        status.sees_obstacle = (flags.bits & FLAG_OBSTACLE_IN_SCAN != 0) as u8;
         if self.is_leader() {
             if let Some(own) = self.own {
                 flags.bits |= FLAG_LEADER;
@@ -154,11 +191,12 @@ impl Agent {
             bids,
             flags,
             status,
+            changes,
         }
     }
 
     fn is_leader(&self) -> bool {
-        self.assignment.leader() == Some(self.cfg.robot)
+        self.formation.current.leader() == Some(self.cfg.robot)
     }
 
     fn update_own_pose(&mut self, marker: Option<Pose>) {
@@ -179,13 +217,15 @@ impl Agent {
         };
     }
 
-    fn hear_flags(&mut self, flags: &[Flags]) {
-        let Some(fl) = self.assignment.leader() else {
+    fn hear_leader(&mut self, flags: &[Flags]) {
+        let Some(fl) = self
+            .formation
+            .current
+            .leader()
+            .filter(|&fl| fl != self.cfg.robot)
+        else {
             return;
         };
-        if fl == self.cfg.robot {
-            return;
-        }
         let from_fl = flags
             .iter()
             .filter(|f| f.robot as usize == fl && f.bits & FLAG_LEADER != 0);
@@ -208,48 +248,77 @@ impl Agent {
         }
     }
 
-    fn make_bids(&self, step: u64, seen: &[Sighting]) -> Option<Bids> {
+    /// This robot's bids for every assignment that takes bids in the open round.
+    fn make_bids(&self, step: u64, scan: &ScanView, seen: &[Sighting]) -> Option<Bids> {
         let own = self.own?;
         let me = self.cfg.robot;
         let mut out = Bids {
             step,
-            epoch: self.epoch,
+            epoch: self.formation.epoch,
             robot: me as u16,
             ..Bids::default()
         };
-        let kind = self.assignment.kind;
-        match self.assignment.phase {
-            Phase::ElectLeader => {
-                let d = own.p().distance(self.cfg.destination);
-                out.push(BidEntry {
-                    fp: 0,
-                    shape: kind.code(),
-                    _pad: 0,
-                    cost_m: d as f32,
-                });
-            }
-            Phase::Assigning if self.assignment.fp_of(me).is_none() => {
-                for fp in self.assignment.open_fps() {
-                    if let Some(cost) = bid_cost(&self.errors_to(fp, own, seen, 1.0)) {
-                        out.push(BidEntry {
-                            fp: fp as u16,
-                            shape: kind.code(),
-                            _pad: 0,
-                            cost_m: cost as f32,
-                        });
+        for a in self.formation.bidding() {
+            let code = a.kind.code();
+            match a.phase {
+                Phase::ElectLeader => {
+                    let d = own.p().distance(self.cfg.destination);
+                    out.push(BidEntry {
+                        fp: 0,
+                        shape: code,
+                        _pad: 0,
+                        cost_m: d as f32,
+                    });
+                }
+                Phase::Assigning if a.fp_of(me).is_none() => {
+                    for fp in a.open_fps() {
+                        let errors = self.errors_to(a, fp, own, seen);
+                        if !self.fp_is_free(&errors, own, scan, seen) {
+                            continue;
+                        }
+                        if let Some(cost) = bid_cost(&errors) {
+                            out.push(BidEntry {
+                                fp: fp as u16,
+                                shape: code,
+                                _pad: 0,
+                                cost_m: cost as f32,
+                            });
+                        }
                     }
                 }
+                _ => {}
             }
-            _ => {}
         }
         (out.count > 0).then_some(out)
     }
 
-    /// The error to `fp` from each of its LLs in sight, formation frame.
-    fn errors_to(&self, fp: usize, own: Pose, seen: &[Sighting], scale: f64) -> Vec<FpError> {
+    /// Whether the FP these errors point at is free as far as this robot's scan shows: no
+    /// obstacle within R_avoid of a robot standing there, nor between (a robot does not bid for
+    /// a FP where it would have to avoid, or that lies behind an obstacle). An extension
+    /// of the paper: it is what makes a triangle that no longer fits between two walls give way
+    /// to a line, and come back once it fits again.
+    fn fp_is_free(
+        &self,
+        errors: &[FpError],
+        own: Pose,
+        scan: &ScanView,
+        seen: &[Sighting],
+    ) -> bool {
+        if errors.is_empty() {
+            return true;
+        }
+        let to_fp = errors.iter().map(|e| e.to_fp_m).sum::<DVec2>() / errors.len() as f64;
+        let body = DVec2::from_angle(self.beta(own)).rotate(to_fp);
+        let r = self.cfg.radius_m;
+        is_free(body, scan, seen, r, r + self.cfg.params.r_avoid_m)
+    }
+
+    /// The error to `fp` of assignment `a` from each of its LLs in sight, formation frame, at
+    /// the formation's current scale.
+    fn errors_to(&self, a: &Assignment, fp: usize, own: Pose, seen: &[Sighting]) -> Vec<FpError> {
         let beta = self.beta(own);
-        self.assignment
-            .lls_of(fp)
+        let scale = self.formation.scale;
+        a.lls_of(fp)
             .into_iter()
             .filter_map(|(ll, offset)| {
                 let s = seen.iter().find(|s| s.robot == ll)?;
@@ -258,55 +327,128 @@ impl Agent {
             .collect()
     }
 
-    fn control(&mut self, seen: &[Sighting], status: &mut Status) -> (f64, f64) {
+    /// The command of this step, before the wheel limits.
+    fn control(
+        &mut self,
+        t_s: f64,
+        seen: &[Sighting],
+        objs: &[Object],
+        status: &mut Status,
+    ) -> (f64, f64) {
         let Some(own) = self.own else {
             return (0.0, 0.0);
         };
-        let me = self.cfg.robot;
-        let Some(fp) = self.assignment.fp_of(me) else {
+        let Some((v, w, away)) = self.formation_cmd(own, seen, status) else {
             status.mode = MODE_UNASSIGNED;
             return (0.0, 0.0);
         };
+        let p = &self.cfg.params;
+        let v_final = slow_down(v, objs, p);
+        let mut cmd = match turn_away(objs, p) {
+            Some(w_avoid) => {
+                status.mode = MODE_AVOIDING;
+                (v_final, w_avoid)
+            }
+            None => (v_final, w),
+        };
+        if should_follow(objs, v, p) {
+            status.mode = MODE_WALL_FOLLOWING;
+            cmd.0 = wall_speed(v, p);
+        }
+        let resolution = self.cfg.beam_resolution_rad;
+        if let Some(run) = self
+            .escape
+            .update(t_s, own.yaw, cmd.0, v, away, objs, resolution, p)
+        {
+            status.mode = MODE_ESCAPING;
+            let (ve, we) = escape_cmd(&run, own.yaw, p.k_omega);
+            // Still never into something within R_stop.
+            cmd = (slow_down(ve, objs, p), we);
+        }
+        cmd
+    }
+
+    /// The formation's command for this robot: the FL's pursuit or a follower's VC and AVC,
+    /// with whether it is away from its FP (or, for the FL, from its destination). `None` while
+    /// the robot has no FP.
+    fn formation_cmd(
+        &mut self,
+        own: Pose,
+        seen: &[Sighting],
+        status: &mut Status,
+    ) -> Option<(f64, f64, bool)> {
+        let me = self.cfg.robot;
+        let a = &self.formation.current;
+        let fp = a.fp_of(me)?;
         status.fp = fp as u16;
         status.mode = MODE_NORMAL;
         if fp == 0 {
             // The FL sets off once every FP has its robot.
-            if self.assignment.phase != Phase::Done {
-                return (0.0, 0.0);
+            if a.phase != Phase::Done {
+                return Some((0.0, 0.0, false));
             }
-            return leader_cmd(
+            let (v, w) = leader_cmd(
                 &mut self.leader,
                 own,
                 &self.path,
                 self.cfg.speed_mps,
                 self.cfg.params.k_omega,
             );
+            return Some((v, w, !self.leader.arrived));
         }
-        let scale = 1.0;
-        let lls = self.assignment.lls_of(fp);
+        let scale = self.formation.scale;
+        let lls = a.lls_of(fp);
         status.ll_count = lls.len() as u8;
         for (k, (r, o)) in lls.iter().enumerate().take(2) {
             status.lls[k] = *r as u16;
             status.offsets_m[k] = [o.x * scale, o.y * scale];
         }
-        status.scale = scale;
-        let errors = self.errors_to(fp, own, seen, scale);
-        if errors.is_empty() {
+        let errors = self.errors_to(a, fp, own, seen);
+        let beta = self.beta(own);
+        let to_fp = if errors.is_empty() {
+            // No LL in sight: the formation is broken here. Keep going where the FP would be,
+            // so that the robot has a chance to see its LLs again.
             status.lost = 1;
-            return (0.0, 0.0);
-        }
-        let to_fp = errors.iter().map(|e| e.to_fp_m).sum::<DVec2>() / errors.len() as f64;
+            let last = self.last_fp?;
+            let m = self.motion.unwrap_or(FormationMotion {
+                heading_rad: own.yaw,
+                speed_mps: 0.0,
+            });
+            let moved = last + DVec2::from_angle(m.heading_rad) * m.speed_mps * self.cfg.dt_s;
+            self.last_fp = Some(moved);
+            body_to_formation(own.to_body(moved - own.p()), beta)
+        } else {
+            let to_fp = errors.iter().map(|e| e.to_fp_m).sum::<DVec2>() / errors.len() as f64;
+            let body = DVec2::from_angle(beta).rotate(to_fp);
+            self.last_fp = Some(own.p() + DVec2::from_angle(own.yaw).rotate(body));
+            to_fp
+        };
         let err = FpError { to_fp_m: to_fp };
         status.d_error_m = err.d_error_m();
         let p = &self.cfg.params;
-        let beta = self.beta(own);
         // The FP in the body frame: rotate back from the formation frame.
         let to_fp_body = DVec2::from_angle(beta).rotate(to_fp);
         let alpha = to_fp_body.y.atan2(to_fp_body.x);
         let v_ff = self.motion.map_or(0.0, |m| m.speed_mps);
         let v = velocity(err.e_forward_m(), alpha, beta, v_ff, p.k_v_mps, p.k_v_e0_m);
         let w = angular_velocity(alpha, beta, err.d_error_m(), p.r_dzone_m, p.k_omega);
-        (v, w)
+        Some((v, w, err.d_error_m() > p.r_dzone_m))
+    }
+}
+
+/// What the newest flags of every robot say about obstacles.
+fn hear_obstacles(flags: &[Flags]) -> Heard {
+    let mut newest: Vec<&Flags> = Vec::new();
+    for f in flags {
+        match newest.iter_mut().find(|n| n.robot == f.robot) {
+            Some(n) if n.step < f.step => *n = f,
+            Some(_) => {}
+            None => newest.push(f),
+        }
+    }
+    Heard {
+        obstacle_in_scan: newest.iter().any(|f| f.bits & FLAG_OBSTACLE_IN_SCAN != 0),
+        obstacle_in_avoid: newest.iter().any(|f| f.bits & FLAG_OBSTACLE_IN_AVOID != 0),
     }
 }
 

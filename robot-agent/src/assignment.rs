@@ -50,7 +50,11 @@ pub struct Assignment {
     pub shape: Shape,
     /// The robot at each FP.
     pub robot_of_fp: Vec<Option<usize>>,
+    /// The winning bid of each FP, m (0 for the FL's).
+    pub cost_of_fp: Vec<f64>,
     pub phase: Phase,
+    /// Rounds in a row in which nothing could be assigned.
+    pub stalled_rounds: u32,
 }
 
 /// The lowest bid (ties to the lower robot index) among robots that `eligible` allows;
@@ -73,8 +77,31 @@ impl Assignment {
             spacing_m,
             shape: Shape::new(kind, 0, spacing_m),
             robot_of_fp: vec![],
+            cost_of_fp: vec![],
             phase: Phase::ElectLeader,
+            stalled_rounds: 0,
         }
+    }
+
+    /// A new assignment of `robots` robots to `kind` that keeps `fl` as the FL (morphing and
+    /// rebuilding never change the leader).
+    pub fn with_leader(kind: ShapeKind, spacing_m: f64, robots: usize, fl: usize) -> Self {
+        let mut a = Self::new(kind, spacing_m);
+        a.shape = Shape::new(kind, robots, spacing_m);
+        a.robot_of_fp = vec![None; robots];
+        a.cost_of_fp = vec![0.0; robots];
+        a.robot_of_fp[0] = Some(fl);
+        a.phase = if robots <= 1 {
+            Phase::Done
+        } else {
+            Phase::Assigning
+        };
+        a
+    }
+
+    /// Total d_error of the assignment, m: the paper's measure for choosing a shape.
+    pub fn total_cost_m(&self) -> f64 {
+        self.cost_of_fp.iter().sum()
     }
 
     /// The FPs open for bids in this round.
@@ -141,31 +168,27 @@ impl Assignment {
                 let mut robots: Vec<usize> = fl_bids.iter().map(|b| b.0).collect();
                 robots.sort_unstable();
                 robots.dedup();
-                self.shape = Shape::new(self.kind, robots.len(), self.spacing_m);
-                self.robot_of_fp = vec![None; robots.len()];
-                self.robot_of_fp[0] = Some(fl);
-                self.phase = if robots.len() == 1 {
-                    Phase::Done
-                } else {
-                    Phase::Assigning
-                };
+                *self = Self::with_leader(self.kind, self.spacing_m, robots.len(), fl);
                 true
             }
             Phase::Assigning => {
                 let mut any = false;
                 for fp in self.open_fps() {
                     let taken = |r: usize| self.robot_of_fp.contains(&Some(r));
-                    let offers = bids
-                        .iter()
-                        .filter(mine)
-                        .filter(|b| b.fp == fp)
-                        .map(|b| (b.robot, b.cost_m));
-                    let Some(winner) = lowest_bid(offers, |r| !taken(r)) else {
+                    let offers = || {
+                        bids.iter()
+                            .filter(mine)
+                            .filter(|b| b.fp == fp)
+                            .map(|b| (b.robot, b.cost_m))
+                    };
+                    let Some(winner) = lowest_bid(offers(), |r| !taken(r)) else {
                         break;
                     };
                     self.robot_of_fp[fp] = Some(winner);
+                    self.cost_of_fp[fp] = offers().find(|o| o.0 == winner).map_or(0.0, |o| o.1);
                     any = true;
                 }
+                self.stalled_rounds = if any { 0 } else { self.stalled_rounds + 1 };
                 if self.robot_of_fp.iter().all(Option::is_some) {
                     self.phase = Phase::Done;
                 }

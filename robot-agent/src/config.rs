@@ -23,12 +23,15 @@ pub struct AgentConfig {
     /// The formation's destination and the FL's waypoints, m.
     pub destination: DVec2,
     pub waypoints: Vec<DVec2>,
-    /// The starting shape and the formation's cruise speed, m/s.
+    /// The starting shape, the shapes morphing may choose from, and the cruise speed, m/s.
     pub shape: ShapeKind,
+    pub shapes: Vec<ShapeKind>,
     pub speed_mps: f64,
     /// Steps between sending a round's bids and resolving it: 1 in lockstep (every bid of a
     /// step is delivered before the next), a few in realtime to let late ones arrive.
     pub round_lag_steps: u64,
+    /// Angle between laser beams, rad: the step of the escape search.
+    pub beam_resolution_rad: f64,
 }
 
 impl AgentConfig {
@@ -44,6 +47,8 @@ impl AgentConfig {
             destination: s.destination(),
             waypoints: s.waypoints(),
             shape: s.formation.shape,
+            shapes: s.formation.shapes.clone(),
+            beam_resolution_rad: core::f64::consts::TAU / s.laser.beams as f64,
             speed_mps: s.formation.speed_mps,
             round_lag_steps: match s.mode {
                 Mode::Lockstep => 1,

@@ -8,15 +8,27 @@
 //! - [`assignment`]: the decentralised FP assignment by bids, replicated in every agent;
 //! - [`velocity`]: the velocity controller, our well-defined form of eq. (4);
 //! - [`angular`]: the angular-velocity controller, eqs. (5)-(7);
+//! - [`avoidance`]: potential-field obstacle avoidance, eqs. (8)-(13);
+//! - [`scaling`]: formation scaling, eqs. (14)-(15);
+//! - [`morphing`]: choosing a shape, and the transition to it;
+//! - [`wall_follow`]: wall following;
+//! - [`escape`]: escaping local minima;
 //! - [`leader`]: the formation leader's waypoint following;
+//! - [`formation`]: the formation as every agent holds it (assignment, scale, morphs);
 //! - [`agent`]: one control step, tying them together.
 
 pub mod adapter;
 pub mod agent;
 pub mod angular;
 pub mod assignment;
+pub mod avoidance;
 pub mod config;
 pub mod cost;
+pub mod escape;
+pub mod formation;
 pub mod leader;
+pub mod morphing;
 pub mod perception;
+pub mod scaling;
 pub mod velocity;
+pub mod wall_follow;

@@ -158,3 +158,220 @@ mod tests {
         assert_eq!(marker_pose(0.0, 0.0, 0.0, false), None);
     }
 }
+
+/// Something the scan returns: the nearest point of a run of neighbouring beams.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Object {
+    /// Bearing of its nearest point in the body frame, rad (0 ahead, counter-clockwise).
+    pub bearing_rad: f64,
+    /// Distance from the robot's surface to its nearest point, m (the paper's d_object).
+    pub distance_m: f64,
+    /// It is another robot (its nearest point lies on a robot in sight), not an obstacle.
+    pub is_robot: bool,
+}
+
+/// Neighbouring beams whose ranges differ by more than this belong to different objects, m.
+const OBJECT_GAP_M: f64 = 0.05;
+/// A return this close to a robot's disc is that robot, m (marker and range noise).
+const ROBOT_SLACK_M: f64 = 0.03;
+
+/// The objects in `scan` within `range_m` of the robot's centre: runs of neighbouring beams
+/// with finite returns, each represented by its nearest point, in order of bearing. Returns
+/// that lie on a robot in `seen` make that object a robot. NaN and infinite ranges are no
+/// return.
+pub fn objects(scan: &ScanView, seen: &[Sighting], radius_m: f64, range_m: f64) -> Vec<Object> {
+    let n = scan.ranges_m.len();
+    let hit = |i: usize| {
+        let r = scan.ranges_m[i] as f64;
+        (r.is_finite() && r <= range_m).then_some(r)
+    };
+    let mut out = Vec::new();
+    // Start at a beam with no return (or a jump) so that no run is split by the wrap-around.
+    let start = (0..n).find(|&i| hit(i).is_none()).unwrap_or(0);
+    let mut run: Option<(usize, f64)> = None; // nearest beam of the current run and its range
+    let mut prev: Option<f64> = None;
+    for k in 0..=n {
+        let i = (start + k) % n.max(1);
+        let r = if k < n { hit(i) } else { None };
+        let continues = matches!((r, prev), (Some(a), Some(b)) if (a - b).abs() <= OBJECT_GAP_M);
+        if !continues {
+            if let Some((b, rb)) = run.take() {
+                out.push(make_object(scan, b, rb, seen, radius_m));
+            }
+        }
+        if let Some(r) = r {
+            run = match run {
+                Some((b, rb)) if rb <= r => Some((b, rb)),
+                _ => Some((i, r)),
+            };
+        }
+        prev = r;
+        if n == 0 {
+            break;
+        }
+    }
+    out.sort_by(|a, b| a.bearing_rad.total_cmp(&b.bearing_rad));
+    out
+}
+
+fn make_object(
+    scan: &ScanView,
+    beam: usize,
+    range: f64,
+    seen: &[Sighting],
+    radius_m: f64,
+) -> Object {
+    let bearing = wrap_angle(scan.angle_min_rad + beam as f64 * scan.angle_increment_rad);
+    let point = DVec2::from_angle(bearing) * range;
+    let is_robot = seen
+        .iter()
+        .any(|s| s.rel_m.distance(point) <= radius_m + ROBOT_SLACK_M);
+    Object {
+        bearing_rad: bearing,
+        distance_m: (range - radius_m).max(0.0),
+        is_robot,
+    }
+}
+
+#[cfg(test)]
+mod object_tests {
+    use super::*;
+    use core::f64::consts::{FRAC_PI_2, PI, TAU};
+
+    fn view(r: &[f32]) -> ScanView<'_> {
+        ScanView {
+            angle_min_rad: -PI,
+            angle_increment_rad: TAU / r.len() as f64,
+            ranges_m: r,
+        }
+    }
+
+    #[test]
+    fn runs_of_beams_are_objects_at_their_nearest_point() {
+        let mut r = [f32::INFINITY; 360];
+        // A wall ahead (beams 170..=190, nearest at 180) and a post to the left (beam 270).
+        for (i, x) in r.iter_mut().enumerate().take(191).skip(170) {
+            *x = 0.3 + 0.002 * (i as f32 - 180.0).abs();
+        }
+        r[270] = 0.5;
+        let o = objects(&view(&r), &[], 0.06, 1.0);
+        assert_eq!(o.len(), 2);
+        assert!(o[0].bearing_rad.abs() < 1e-9);
+        assert!((o[0].distance_m - 0.24).abs() < 1e-6);
+        assert!((o[1].bearing_rad - FRAC_PI_2).abs() < 1e-9);
+        assert!(!o[0].is_robot);
+    }
+
+    #[test]
+    fn a_run_across_the_back_is_one_object() {
+        let mut r = [f32::INFINITY; 360];
+        for i in [358, 359, 0, 1, 2] {
+            r[i] = 0.4;
+        }
+        r[0] = 0.37;
+        let o = objects(&view(&r), &[], 0.06, 1.0);
+        assert_eq!(o.len(), 1);
+        assert!((o[0].bearing_rad.abs() - PI).abs() < 1e-9);
+    }
+
+    #[test]
+    fn returns_on_a_robot_in_sight_are_a_robot() {
+        let mut r = [f32::INFINITY; 360];
+        r[180] = 0.44; // the near surface of a robot 0.5 m ahead
+        let seen = [Sighting {
+            robot: 3,
+            rel_m: DVec2::new(0.5, 0.0),
+        }];
+        let o = objects(&view(&r), &seen, 0.06, 1.0);
+        assert!(o[0].is_robot);
+    }
+
+    #[test]
+    fn nan_and_far_returns_are_nothing() {
+        let mut r = [f32::NAN; 360];
+        r[10] = 1.5;
+        assert!(objects(&view(&r), &[], 0.06, 1.0).is_empty());
+        assert!(objects(&view(&[]), &[], 0.06, 1.0).is_empty());
+    }
+}
+
+/// Whether a robot could stand at `point` (body frame) as far as its own scan shows: no
+/// obstacle return within `clearance_m` of it, and none cutting the beam towards it short.
+/// Returns that lie on a robot in `seen` do not count (robots move out of the way); a point
+/// beyond the scan's reach counts as free.
+pub fn is_free(
+    point: DVec2,
+    scan: &ScanView,
+    seen: &[Sighting],
+    radius_m: f64,
+    clearance_m: f64,
+) -> bool {
+    let on_robot = |q: DVec2| {
+        seen.iter()
+            .any(|s| s.rel_m.distance(q) <= radius_m + ROBOT_SLACK_M)
+    };
+    let reach = point.length();
+    for (i, &r) in scan.ranges_m.iter().enumerate() {
+        let r = r as f64;
+        if !r.is_finite() {
+            continue;
+        }
+        let q = DVec2::from_angle(scan.angle_min_rad + i as f64 * scan.angle_increment_rad) * r;
+        if q.distance(point) < clearance_m && !on_robot(q) {
+            return false;
+        }
+    }
+    match scan.beam_at(point.y.atan2(point.x)) {
+        Some(b) => {
+            let r = scan.ranges_m[b] as f64;
+            let q = DVec2::from_angle(point.y.atan2(point.x)) * r;
+            !(r.is_finite() && r < reach - radius_m && !on_robot(q))
+        }
+        None => true,
+    }
+}
+
+#[cfg(test)]
+mod free_tests {
+    use super::*;
+    use core::f64::consts::{PI, TAU};
+
+    #[test]
+    fn a_point_by_a_wall_or_behind_it_is_not_free() {
+        // A wall along y = 0.12 (left), seen by the beams that reach it within 1 m.
+        let mut r = [f32::INFINITY; 360];
+        for (i, x) in r.iter_mut().enumerate() {
+            let a = -PI + i as f64 * TAU / 360.0;
+            if a.sin() > 0.13 {
+                *x = (0.12 / a.sin()) as f32;
+            }
+        }
+        let scan = ScanView {
+            angle_min_rad: -PI,
+            angle_increment_rad: TAU / 360.0,
+            ranges_m: &r,
+        };
+        assert!(is_free(DVec2::new(-0.3, 0.0), &scan, &[], 0.06, 0.08));
+        assert!(
+            !is_free(DVec2::new(-0.3, 0.1), &scan, &[], 0.06, 0.08),
+            "0.02 m from the wall"
+        );
+        assert!(
+            !is_free(DVec2::new(0.0, 0.5), &scan, &[], 0.06, 0.08),
+            "behind the wall"
+        );
+        // A robot standing there is no obstacle.
+        let mut r2 = [f32::INFINITY; 360];
+        r2[180] = 0.44;
+        let scan2 = ScanView {
+            ranges_m: &r2,
+            ..scan
+        };
+        let seen = [Sighting {
+            robot: 1,
+            rel_m: DVec2::new(0.5, 0.0),
+        }];
+        assert!(is_free(DVec2::new(0.5, 0.0), &scan2, &seen, 0.06, 0.08));
+        assert!(!is_free(DVec2::new(0.5, 0.0), &scan2, &[], 0.06, 0.08));
+    }
+}

@@ -40,8 +40,13 @@ pub struct Params {
     pub omega_min: f64,
     /// omega_max: multiplier of eq. (12) at contact, unitless (2.5).
     pub omega_max: f64,
-    /// K_scale: per-step factor of formation scaling, eqs. (14)-(15) (0.999).
+    /// K_scale: factor of formation scaling per `k_scale_step_s`, eqs. (14)-(15) (0.999).
     pub k_scale: f64,
+    /// The period K_scale applies to, s (0.01). The paper gives K_scale per control step but not
+    /// its control rate; at our 50 Hz a per-step 0.999 takes 13.9 s to grow back from half
+    /// size, longer than the paper's 12 s regeneration, so we read it as per 10 ms: 6.9 s from
+    /// half size. Not in the paper.
+    pub k_scale_step_s: f64,
     /// K_scale_min: smallest scale of the constraints, unitless (0.5).
     pub k_scale_min: f64,
     /// V_lock: wall-following speed, m/s (0.07).
@@ -72,6 +77,7 @@ impl Default for Params {
             omega_min: 1.0,
             omega_max: 2.5,
             k_scale: 0.999,
+            k_scale_step_s: 0.01,
             k_scale_min: 0.5,
             v_lock_mps: mm(70.0),
             v_trap_mps: mm(5.0),
@@ -83,7 +89,7 @@ impl Default for Params {
 
 impl Params {
     /// Every field with its name, for validation and for listing them in messages.
-    pub fn fields(&self) -> [(&'static str, f64); 20] {
+    pub fn fields(&self) -> [(&'static str, f64); 21] {
         [
             ("spacing_m", self.spacing_m),
             ("k_v_mps", self.k_v_mps),
@@ -100,6 +106,7 @@ impl Params {
             ("omega_min", self.omega_min),
             ("omega_max", self.omega_max),
             ("k_scale", self.k_scale),
+            ("k_scale_step_s", self.k_scale_step_s),
             ("k_scale_min", self.k_scale_min),
             ("v_lock_mps", self.v_lock_mps),
             ("v_trap_mps", self.v_trap_mps),

@@ -78,6 +78,7 @@ fn run_command(args: RunArgs) -> i32 {
         progress: !args.quiet && std::io::stderr().is_terminal(),
         bin_dir: crate::launch::bin_dir(),
         run_id: args.run_id.clone().unwrap_or_else(new_run_id),
+        trace: args.trace,
     };
     match run(&s, &opts) {
         Ok(outcome) => {

@@ -50,6 +50,9 @@ pub struct RunArgs {
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
+    /// Also write trace.csv: every robot's pose, FP, mode and command at every step.
+    #[arg(long)]
+    pub trace: bool,
     /// Run id, the prefix of every service of the run (default: made from the pid and time).
     #[arg(long, hide = true)]
     pub run_id: Option<String>,

@@ -4,7 +4,9 @@
 use glam::DVec2;
 use serde_json::{json, Map, Value};
 use shared_types::geometry::Obstacles;
-use shared_types::msg::agent_to_launcher::{Status, NONE};
+use shared_types::msg::agent_to_launcher::{
+    Status, MODE_ESCAPING, MODE_NORMAL, MODE_WALL_FOLLOWING, NONE,
+};
 use shared_types::msg::world_to_observers::{
     RobotTruth, CONTACT_OBSTACLE, CONTACT_ROBOT, SLOT_ACTIVE, SLOT_EMPTY,
 };
@@ -54,7 +56,6 @@ pub struct Snapshot {
 pub struct Metrics {
     dt_s: f64,
     radius_m: f64,
-    r_scan_m: f64,
     destination: DVec2,
     start_shape: ShapeKind,
     obstacles: Obstacles,
@@ -77,7 +78,11 @@ pub struct Metrics {
     lost: Vec<bool>,
     /// Robots lost (no LL in sight) at the last step.
     pub lost_now: usize,
-    last_assignment: Vec<(u16, u16, u32)>,
+    last_assignment: Vec<(u16, u16, u8)>,
+    /// Each robot's mode at the last step, for the wall_follow and escape events.
+    modes: Vec<u8>,
+    shape_now: Option<u8>,
+    shrinking: bool,
     pub fl: Option<usize>,
     /// Every robot's positions every few steps, m.
     pub traces: Vec<Vec<DVec2>>,
@@ -96,7 +101,6 @@ impl Metrics {
         Self {
             dt_s: s.dt_s,
             radius_m: s.robot.radius_m(),
-            r_scan_m: s.laser.range_max_m,
             destination: s.destination(),
             start_shape: s.formation.shape,
             obstacles: s.obstacles(),
@@ -119,6 +123,9 @@ impl Metrics {
             lost: vec![],
             lost_now: 0,
             last_assignment: vec![],
+            modes: vec![],
+            shape_now: None,
+            shrinking: false,
             fl: None,
             traces: vec![],
             snapshots: vec![],
@@ -160,6 +167,7 @@ impl Metrics {
         if self.traces.len() < n {
             self.traces.resize(n, vec![]);
             self.lost.resize(n, false);
+            self.modes.resize(n, MODE_NORMAL);
         }
         let pos: Vec<DVec2> = robots.iter().map(|r| DVec2::new(r.x_m, r.y_m)).collect();
         let present = |i: usize| robots[i].slot != SLOT_EMPTY;
@@ -196,9 +204,6 @@ impl Metrics {
                 let c = if c > -1e-9 { c.max(0.0) } else { c };
                 self.min_obstacle_clearance_m =
                     Some(self.min_obstacle_clearance_m.map_or(c, |m| m.min(c)));
-                if centre <= self.r_scan_m {
-                    self.last_obstacle_seen_s = Some(t_s);
-                }
             }
             if step.is_multiple_of(TRACE_EVERY) {
                 self.traces[i].push(pos[i]);
@@ -224,9 +229,9 @@ impl Metrics {
             .find(|&i| status_of(i).is_some_and(|s| s.fp == 0));
         self.fl = fl.or(self.fl);
         if all_assigned {
-            let now: Vec<(u16, u16, u32)> = active
+            let now: Vec<(u16, u16, u8)> = active
                 .iter()
-                .filter_map(|&i| status_of(i).map(|s| (i as u16, s.fp, s.epoch)))
+                .filter_map(|&i| status_of(i).map(|s| (i as u16, s.fp, s.shape)))
                 .collect();
             if now != self.last_assignment {
                 let fps: Map<String, Value> = now
@@ -239,6 +244,8 @@ impl Metrics {
             }
             self.first_assigned_s.get_or_insert(t_s);
         }
+
+        self.mechanism_events(t_s, &active, &status_of);
 
         // FP deviation: each follower's true distance from the FP its constraints and its LLs'
         // true poses define, the formation heading being the FL's true heading.
@@ -335,6 +342,67 @@ impl Metrics {
                 positions: pos.clone(),
                 links,
             });
+        }
+    }
+
+    /// Events of the paper's mechanisms, from the agents' status: morphs, scaling, wall
+    /// following and escapes; and the last moment any robot saw an obstacle.
+    fn mechanism_events(
+        &mut self,
+        t_s: f64,
+        active: &[usize],
+        status_of: &dyn Fn(usize) -> Option<Status>,
+    ) {
+        let mut scale = None;
+        for &i in active {
+            let Some(s) = status_of(i) else { continue };
+            if s.sees_obstacle != 0 {
+                self.last_obstacle_seen_s = Some(t_s);
+            }
+            let was = self.modes[i];
+            if s.mode != was {
+                match s.mode {
+                    MODE_WALL_FOLLOWING => {
+                        self.events
+                            .push(event(t_s, "wall_follow", json!({"robot": i, "fp": s.fp})))
+                    }
+                    MODE_ESCAPING => {
+                        self.events
+                            .push(event(t_s, "escape", json!({"robot": i, "fp": s.fp})))
+                    }
+                    _ => {}
+                }
+                self.modes[i] = s.mode;
+            }
+            if s.fp == 0 || scale.is_none() {
+                scale = Some(s.scale);
+                if self.shape_now.is_some_and(|sh| sh != s.shape) && s.fp == 0 {
+                    let name = |c: u8| ShapeKind::from_code(c).map_or("?", ShapeKind::name);
+                    let from = self.shape_now.map_or("?", name);
+                    self.events.push(event(
+                        t_s,
+                        "morphed",
+                        json!({"from": from, "to": name(s.shape)}),
+                    ));
+                }
+                if s.fp == 0 {
+                    self.shape_now = Some(s.shape);
+                }
+            }
+        }
+        if let Some(scale) = scale {
+            if scale < 1.0 && !self.shrinking {
+                self.shrinking = true;
+                self.events.push(event(
+                    t_s,
+                    "scaled",
+                    json!({"to": "shrinking", "scale": scale}),
+                ));
+            } else if scale >= 1.0 && self.shrinking {
+                self.shrinking = false;
+                self.events
+                    .push(event(t_s, "scaled", json!({"to": "full", "scale": scale})));
+            }
         }
     }
 

@@ -10,7 +10,9 @@ use shared_types::msg::world_to_observers::Truth;
 use shared_types::process::termination_requested;
 use shared_types::scenario::Scenario;
 use shared_types::services::{create_node, OpenError, PortResult, Run};
+use shared_types::shape::ShapeKind;
 use std::collections::VecDeque;
+use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::Child;
 use std::time::{Duration, Instant};
@@ -26,6 +28,8 @@ pub struct RunOptions {
     pub bin_dir: PathBuf,
     /// The run's id (service prefix); unique per run.
     pub run_id: String,
+    /// Also write trace.csv: every robot's pose and state at every step.
+    pub trace: bool,
 }
 
 /// A failure of the system (exit status 1), not of the formation.
@@ -110,6 +114,16 @@ pub fn run(s: &Scenario, opts: &RunOptions) -> Result<RunOutcome, RunError> {
     let max_steps = s.max_steps();
     let started = Instant::now();
     let mut seen_any = false;
+    let mut trace = if opts.trace {
+        let path = opts.out_dir.join("trace.csv");
+        let f = std::fs::File::create(&path)
+            .map_err(|e| RunError::Io(format!("cannot write {}: {e}", path.display())))?;
+        let mut w = std::io::BufWriter::new(f);
+        let _ = writeln!(w, "t_s,robot,x_m,y_m,yaw_rad,slot,fp,lls,shape,scale,mode,lost,sees_obstacle,d_error_m,v_mps,omega_radps");
+        Some(w)
+    } else {
+        None
+    };
     let ended_by: String = 'run: loop {
         if termination_requested() {
             break "interrupted".into();
@@ -143,6 +157,9 @@ pub fn run(s: &Scenario, opts: &RunOptions) -> Result<RunOutcome, RunError> {
                 }
             }
             let n = (t.count as usize).min(t.robots.len());
+            if let Some(w) = trace.as_mut() {
+                write_trace(w, &t, &current[..n.min(current.len())]);
+            }
             metrics.observe(
                 t.step,
                 t.t_s,
@@ -218,6 +235,46 @@ pub fn run(s: &Scenario, opts: &RunOptions) -> Result<RunOutcome, RunError> {
         report_path,
         svg_path,
     })
+}
+
+/// One line per robot of step `t`: the truth and what its agent reported.
+fn write_trace(w: &mut impl Write, t: &Truth, statuses: &[Option<Status>]) {
+    for (i, r) in t.robots[..(t.count as usize).min(t.robots.len())]
+        .iter()
+        .enumerate()
+    {
+        let st = statuses.get(i).copied().flatten();
+        let _ = write!(
+            w,
+            "{:.2},{i},{:.5},{:.5},{:.5},{}",
+            t.t_s, r.x_m, r.y_m, r.yaw_rad, r.slot
+        );
+        match st {
+            Some(s) => {
+                let lls: Vec<String> = s.lls[..(s.ll_count as usize).min(2)]
+                    .iter()
+                    .map(u16::to_string)
+                    .collect();
+                let shape = ShapeKind::from_code(s.shape).map_or("?", ShapeKind::name);
+                let _ = writeln!(
+                    w,
+                    ",{},{},{shape},{:.4},{},{},{},{:.4},{:.4},{:.4}",
+                    s.fp,
+                    lls.join(" "),
+                    s.scale,
+                    s.mode,
+                    s.lost,
+                    s.sees_obstacle,
+                    s.d_error_m,
+                    s.v_mps,
+                    s.omega_radps
+                );
+            }
+            None => {
+                let _ = writeln!(w, ",,,,,,,,,,");
+            }
+        }
+    }
 }
 
 fn progress_bar(s: &Scenario, show: bool) -> ProgressBar {

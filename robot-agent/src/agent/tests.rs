@@ -92,7 +92,7 @@ fn a_bid_counts_only_the_leaders_in_sight() {
     let s = scenario();
     let mut a = Agent::new(AgentConfig::from_scenario(&s, 2));
     // Elect robot 1 and give FP1 to robot 0 by hand: FP2's LLs are the FL (robot 1) and robot 0.
-    a.assignment.resolve(&[
+    a.formation.current.resolve(&[
         Bid {
             robot: 1,
             shape: ShapeKind::Equilateral,
@@ -112,7 +112,7 @@ fn a_bid_counts_only_the_leaders_in_sight() {
             cost_m: 3.0,
         },
     ]);
-    a.assignment.resolve(&[Bid {
+    a.formation.current.resolve(&[Bid {
         robot: 0,
         shape: ShapeKind::Equilateral,
         fp: 1,
@@ -131,15 +131,15 @@ fn a_bid_counts_only_the_leaders_in_sight() {
             rel_m: DVec2::new(h + 0.05, 0.18),
         },
     ];
-    let b = a.make_bids(7, &seen).unwrap();
+    let b = a.make_bids(7, &scan(), &seen).unwrap();
     assert_eq!(b.entries()[0].fp, 2);
     // Mean of 0.0 (robot 0) and 0.05 (the FL).
     assert!((b.entries()[0].cost_m as f64 - 0.025).abs() < 1e-6);
     // With the FL beyond R_scan only robot 0 counts.
-    let b = a.make_bids(7, &seen[..1]).unwrap();
+    let b = a.make_bids(7, &scan(), &seen[..1]).unwrap();
     assert!((b.entries()[0].cost_m as f64).abs() < 1e-6);
     // With neither in sight the robot cannot bid.
-    assert!(a.make_bids(7, &[]).is_none());
+    assert!(a.make_bids(7, &scan(), &[]).is_none());
 }
 
 #[test]

@@ -32,7 +32,9 @@ pub struct Status {
     pub ll_count: u8,
     /// Non-zero when none of its LLs is in sight (the formation is broken).
     pub lost: u8,
-    pub _pad: u32,
+    /// Non-zero when its scan shows an obstacle (not a robot) within R_scan.
+    pub sees_obstacle: u8,
+    pub _pad: [u8; 3],
     /// The constraint to each LL: the FP's offset from it, formation frame, current scale, m.
     pub offsets_m: [[f64; 2]; 2],
     /// Current scale of the constraints (K_scale_min to 1).
@@ -56,7 +58,8 @@ impl Default for Status {
             mode: MODE_UNASSIGNED,
             ll_count: 0,
             lost: 0,
-            _pad: 0,
+            sees_obstacle: 0,
+            _pad: [0; 3],
             offsets_m: [[0.0; 2]; 2],
             scale: 1.0,
             d_error_m: 0.0,

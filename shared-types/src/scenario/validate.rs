@@ -237,6 +237,7 @@ fn validate_params(s: &Scenario) -> R {
         ("k_rise", p.k_rise),
         ("k_morph", p.k_morph),
         ("t_trap_s", p.t_trap_s),
+        ("k_scale_step_s", p.k_scale_step_s),
     ] {
         positive(&format!("params.{name}"), v, "its unit")?;
     }

@@ -1,0 +1,194 @@
+//! Escaping local minima (Section III-E).
+//!
+//! A robot is trapped when its speed stays below V_trap for T_trap while it is away from its FP
+//! (beyond R_dzone) with an obstacle within R_avoid: a robot waiting at its FP, or turning in
+//! place towards it, or waiting for another robot to get out of its way, is not. (The paper's condition is only the speed; without the other two a
+//! formation standing at its destination would "escape".) The robot then searches for a
+//! heading theta_escape from the centre of its front arc outwards, one beam to the left and one
+//! to the right at a time, for one where every object within R_avoid is beyond theta_side;
+//! turns to it and drives at the speed it last wanted for T_escape, then resumes the VC.
+
+use crate::perception::Object;
+use shared_types::geometry::wrap_angle;
+use shared_types::params::Params;
+
+/// The escape state of one robot.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Escape {
+    /// Since when the robot has been slow, s.
+    slow_since_s: Option<f64>,
+    /// While escaping: the heading to hold (world frame, rad), speed (m/s) and end time (s).
+    pub active: Option<EscapeRun>,
+}
+
+/// An escape under way.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct EscapeRun {
+    pub heading_rad: f64,
+    pub speed_mps: f64,
+    pub until_s: f64,
+}
+
+/// The first open heading from the centre of the front arc outwards: a body-frame bearing at
+/// which every object within R_avoid is more than theta_side away; `None` if there is none.
+pub fn escape_bearing(objects: &[Object], resolution_rad: f64, p: &Params) -> Option<f64> {
+    let near: Vec<&Object> = objects
+        .iter()
+        .filter(|o| o.distance_m <= p.r_avoid_m)
+        .collect();
+    let open = |b: f64| {
+        near.iter()
+            .all(|o| wrap_angle(o.bearing_rad - b).abs() > p.theta_side_rad)
+    };
+    let steps = (core::f64::consts::PI / resolution_rad.max(1e-3)).ceil() as usize;
+    (0..=steps)
+        .flat_map(|k| [k as f64 * resolution_rad, -(k as f64) * resolution_rad])
+        .find(|&b| open(b))
+        .map(wrap_angle)
+}
+
+impl Escape {
+    /// Updates the trap timer and starts or ends an escape. `v_final_mps` is the speed the
+    /// avoidance left, `wanted_mps` the VC's output before it, `away` whether the robot is
+    /// beyond R_dzone of its FP. Returns the escape under way, if any.
+    #[allow(clippy::too_many_arguments)]
+    pub fn update(
+        &mut self,
+        t_s: f64,
+        yaw_rad: f64,
+        v_final_mps: f64,
+        wanted_mps: f64,
+        away: bool,
+        objects: &[Object],
+        resolution_rad: f64,
+        p: &Params,
+    ) -> Option<EscapeRun> {
+        if let Some(run) = self.active {
+            if t_s < run.until_s {
+                return Some(run);
+            }
+            self.active = None;
+            self.slow_since_s = None;
+        }
+        let blocked = objects
+            .iter()
+            .any(|o| !o.is_robot && o.distance_m <= p.r_avoid_m);
+        if v_final_mps.abs() >= p.v_trap_mps || !away || !blocked {
+            self.slow_since_s = None;
+            return None;
+        }
+        let since = *self.slow_since_s.get_or_insert(t_s);
+        if t_s - since < p.t_trap_s {
+            return None;
+        }
+        let bearing = escape_bearing(objects, resolution_rad, p)?;
+        let speed = wanted_mps.abs().clamp(p.v_trap_mps, p.v_lock_mps);
+        let run = EscapeRun {
+            heading_rad: wrap_angle(yaw_rad + bearing),
+            speed_mps: speed,
+            until_s: t_s + p.t_escape_s,
+        };
+        self.active = Some(run);
+        Some(run)
+    }
+}
+
+/// The command while escaping: turn to the escape heading, driving forwards as the robot comes
+/// to face it, (m/s, rad/s).
+pub fn escape_cmd(run: &EscapeRun, yaw_rad: f64, k_omega: f64) -> (f64, f64) {
+    let err = wrap_angle(run.heading_rad - yaw_rad);
+    (run.speed_mps * err.cos().max(0.0), k_omega * err)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use shared_types::units::deg;
+
+    fn obj(bearing_deg: f64, d_m: f64) -> Object {
+        Object {
+            bearing_rad: deg(bearing_deg),
+            distance_m: d_m,
+            is_robot: false,
+        }
+    }
+
+    #[test]
+    fn searches_outwards_from_the_front() {
+        let p = Params::default();
+        let res = deg(1.0);
+        // Nothing near: straight ahead.
+        assert_eq!(escape_bearing(&[], res, &p), Some(0.0));
+        // A wall dead ahead: the first bearing more than 60 deg from it, left first: 61 deg.
+        let b = escape_bearing(&[obj(0.0, 0.05)], res, &p).unwrap();
+        assert!((b - deg(61.0)).abs() < 1e-9, "{}", b.to_degrees());
+        // Walls ahead and to the left (a corner): right, beyond 60 deg from the wall ahead.
+        let b = escape_bearing(&[obj(0.0, 0.05), obj(80.0, 0.05)], res, &p).unwrap();
+        assert!((b - deg(-61.0)).abs() < 1e-9, "{}", b.to_degrees());
+        // Boxed in on four sides: no way out.
+        let boxed = [
+            obj(0.0, 0.05),
+            obj(90.0, 0.05),
+            obj(180.0, 0.05),
+            obj(-90.0, 0.05),
+        ];
+        assert_eq!(escape_bearing(&boxed, res, &p), None);
+    }
+
+    #[test]
+    fn trapped_only_after_t_trap_slow_away_from_the_fp() {
+        let p = Params::default();
+        let wall = [obj(0.0, 0.03)];
+        let mut e = Escape::default();
+        assert!(e
+            .update(0.0, 0.0, 0.0, 0.05, true, &wall, deg(1.0), &p)
+            .is_none());
+        assert!(e
+            .update(1.4, 0.0, 0.0, 0.05, true, &wall, deg(1.0), &p)
+            .is_none());
+        let run = e
+            .update(1.5, 0.0, 0.0, 0.05, true, &wall, deg(1.0), &p)
+            .unwrap();
+        assert!((run.heading_rad - deg(61.0)).abs() < 1e-9);
+        assert_eq!(run.speed_mps, 0.05);
+        assert_eq!(run.until_s, 11.5);
+        // It holds until T_escape has passed.
+        assert_eq!(
+            e.update(5.0, 1.0, 0.07, 0.07, true, &[], deg(1.0), &p),
+            Some(run)
+        );
+        assert_eq!(
+            e.update(11.5, 1.0, 0.07, 0.07, true, &[], deg(1.0), &p),
+            None
+        );
+    }
+
+    #[test]
+    fn not_trapped_at_the_fp_or_in_the_open() {
+        let p = Params::default();
+        let wall = [obj(0.0, 0.03)];
+        let mut e = Escape::default();
+        for k in 0..200 {
+            let t = k as f64 * 0.02;
+            assert!(e
+                .update(t, 0.0, 0.0, 0.0, false, &wall, deg(1.0), &p)
+                .is_none());
+            assert!(e
+                .update(t, 0.0, 0.0, 0.05, true, &[], deg(1.0), &p)
+                .is_none());
+        }
+    }
+
+    #[test]
+    fn escape_command_turns_then_drives() {
+        let run = EscapeRun {
+            heading_rad: deg(90.0),
+            speed_mps: 0.05,
+            until_s: 10.0,
+        };
+        let (v, w) = escape_cmd(&run, 0.0, 1.5);
+        assert!(v.abs() < 1e-12 && (w - 1.5 * deg(90.0)).abs() < 1e-12);
+        let (v, w) = escape_cmd(&run, deg(90.0), 1.5);
+        assert!((v - 0.05).abs() < 1e-12 && w.abs() < 1e-12);
+    }
+}

@@ -1,0 +1,392 @@
+//! The formation as every agent holds it: the assignment in use, the scale of its constraints,
+//! and the morph evaluations. Replicated, not coordinated: every agent advances it with the
+//! same bids and flags, so every agent holds the same formation.
+
+use crate::assignment::{Assignment, Bid, Phase};
+use crate::morphing::choose;
+use crate::scaling::next_scale;
+use shared_types::params::Params;
+use shared_types::shape::ShapeKind;
+
+/// A candidate shape that has had this many rounds with nothing assigned is given up.
+const STALL_ROUNDS: u32 = 5;
+
+/// What the formation heard from every agent's newest flags.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Heard {
+    /// Some robot sees an obstacle within R_scan (scaling).
+    pub obstacle_in_scan: bool,
+    /// Some robot sees an obstacle within R_avoid (consider morphing).
+    pub obstacle_in_avoid: bool,
+}
+
+/// Something that happened to the formation in a step.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Change {
+    /// Every FP of the assignment in use has its robot.
+    Assigned,
+    /// The formation took another shape.
+    Morphed { from: ShapeKind, to: ShapeKind },
+}
+
+/// Reruns of the assignment for several shapes, to choose one.
+#[derive(Clone, Debug, PartialEq)]
+struct Evaluation {
+    candidates: Vec<Assignment>,
+    /// Back to the starting shape once clear of obstacles: no hysteresis.
+    regenerate: bool,
+}
+
+impl Evaluation {
+    fn finished(&self) -> bool {
+        self.candidates
+            .iter()
+            .all(|c| c.phase == Phase::Done || c.stalled_rounds >= STALL_ROUNDS)
+    }
+}
+
+/// The replicated formation state.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Formation {
+    /// Counts the assignment processes started; bids carry it.
+    pub epoch: u32,
+    /// The assignment in use.
+    pub current: Assignment,
+    pub start_shape: ShapeKind,
+    /// What morphing may choose from.
+    pub shapes: Vec<ShapeKind>,
+    /// Scale of the constraints (`min_scale` to 1).
+    pub scale: f64,
+    pub min_scale: f64,
+    pub last_morph_s: Option<f64>,
+    evaluation: Option<Evaluation>,
+    /// The step at which the open round's bids were sent.
+    round_step: Option<u64>,
+    round_lag: u64,
+}
+
+impl Formation {
+    pub fn new(
+        start_shape: ShapeKind,
+        shapes: Vec<ShapeKind>,
+        spacing_m: f64,
+        min_scale: f64,
+        round_lag: u64,
+    ) -> Self {
+        Self {
+            epoch: 0,
+            current: Assignment::new(start_shape, spacing_m),
+            start_shape,
+            shapes,
+            scale: 1.0,
+            min_scale,
+            last_morph_s: None,
+            evaluation: None,
+            round_step: None,
+            round_lag: round_lag.max(1),
+        }
+    }
+
+    /// Whether a round opened at this step: the agent sends its bids for [`Formation::bidding`].
+    pub fn round_opened_at(&self, step: u64) -> bool {
+        self.round_step == Some(step)
+    }
+
+    /// The assignments that take bids in the open round.
+    pub fn bidding(&self) -> Vec<&Assignment> {
+        let mut out = vec![];
+        if self.current.phase != Phase::Done {
+            out.push(&self.current);
+        }
+        if let Some(e) = &self.evaluation {
+            out.extend(e.candidates.iter().filter(|c| c.phase != Phase::Done));
+        }
+        out
+    }
+
+    /// Whether a morph evaluation is under way.
+    pub fn evaluating(&self) -> bool {
+        self.evaluation.is_some()
+    }
+
+    /// One step: scale, resolve the round that is due, finish or start an evaluation, open
+    /// the next round. `bids` are this epoch's bids sent at the open round's step.
+    pub fn step(
+        &mut self,
+        step: u64,
+        t_s: f64,
+        dt_s: f64,
+        heard: Heard,
+        bids: &dyn Fn(u32, u64) -> Vec<Bid>,
+        p: &Params,
+    ) -> Vec<Change> {
+        let mut changes = vec![];
+        self.scale = next_scale(self.scale, heard.obstacle_in_scan, p, dt_s, self.min_scale);
+
+        if let Some(sent) = self.round_step.filter(|&s| step >= s + self.round_lag) {
+            let heard_bids = bids(self.epoch, sent);
+            if self.current.phase != Phase::Done {
+                self.current.resolve(&heard_bids);
+                if self.current.phase == Phase::Done {
+                    changes.push(Change::Assigned);
+                }
+            }
+            if let Some(e) = &mut self.evaluation {
+                for c in e.candidates.iter_mut() {
+                    c.resolve(&heard_bids);
+                }
+            }
+            self.round_step = None;
+        }
+
+        if self.evaluation.as_ref().is_some_and(Evaluation::finished) {
+            let e = self.evaluation.take().expect("checked");
+            if let Some(change) = self.decide(e, t_s, p) {
+                changes.push(change);
+            }
+        }
+
+        let on_grid = step.is_multiple_of(self.round_lag);
+        if on_grid && self.evaluation.is_none() && self.current.phase == Phase::Done {
+            self.maybe_evaluate(heard);
+        }
+        if on_grid
+            && self.round_step.is_none()
+            && (self.current.phase != Phase::Done || self.evaluation.is_some())
+        {
+            self.round_step = Some(step);
+        }
+        changes
+    }
+
+    fn maybe_evaluate(&mut self, heard: Heard) {
+        let Some(fl) = self.current.leader() else {
+            return;
+        };
+        let n = self.current.shape.len();
+        let spacing = self.current.spacing_m;
+        let (kinds, regenerate) = if heard.obstacle_in_avoid {
+            (self.shapes.clone(), false)
+        } else if !heard.obstacle_in_scan && self.current.kind != self.start_shape {
+            (vec![self.start_shape], true)
+        } else {
+            return;
+        };
+        self.epoch += 1;
+        let candidates = kinds
+            .into_iter()
+            .map(|k| Assignment::with_leader(k, spacing, n, fl))
+            .collect();
+        self.evaluation = Some(Evaluation {
+            candidates,
+            regenerate,
+        });
+    }
+
+    fn decide(&mut self, e: Evaluation, t_s: f64, p: &Params) -> Option<Change> {
+        let done = |c: &&Assignment| c.phase == Phase::Done;
+        let pick = if e.regenerate {
+            let timer_ok = self.last_morph_s.is_none_or(|m| t_s - m >= p.t_morph_s);
+            e.candidates
+                .iter()
+                .find(done)
+                .filter(|_| timer_ok)
+                .map(|c| c.kind)
+        } else {
+            let totals: Vec<(ShapeKind, f64)> = e
+                .candidates
+                .iter()
+                .filter(done)
+                .map(|c| (c.kind, c.total_cost_m()))
+                .collect();
+            choose(self.current.kind, &totals, t_s, self.last_morph_s, p)
+        }?;
+        let next = e.candidates.into_iter().find(|c| c.kind == pick)?;
+        let from = self.current.kind;
+        self.current = next;
+        self.last_morph_s = Some(t_s);
+        Some(Change::Morphed { from, to: pick })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use ShapeKind::*;
+
+    const P: fn() -> Params = Params::default;
+
+    fn no_bids(_: u32, _: u64) -> Vec<Bid> {
+        vec![]
+    }
+
+    /// A formation of 3 with robot 0 leading, in `shape`, assigned.
+    fn assigned(shape: ShapeKind) -> Formation {
+        let mut f = Formation::new(shape, vec![Line, Equilateral, Right], 0.36, 0.611, 1);
+        f.current = Assignment::with_leader(shape, 0.36, 3, 0);
+        f.current.robot_of_fp = vec![Some(0), Some(1), Some(2)];
+        f.current.phase = Phase::Done;
+        f
+    }
+
+    #[test]
+    fn an_obstacle_within_r_avoid_starts_an_evaluation_of_every_shape() {
+        let mut f = assigned(Equilateral);
+        let heard = Heard {
+            obstacle_in_scan: true,
+            obstacle_in_avoid: true,
+        };
+        f.step(10, 0.2, 0.02, heard, &no_bids, &P());
+        assert!(f.evaluating());
+        assert_eq!(f.epoch, 1);
+        assert!(f.round_opened_at(10));
+        let kinds: Vec<ShapeKind> = f.bidding().iter().map(|a| a.kind).collect();
+        assert_eq!(kinds, vec![Line, Equilateral, Right]);
+    }
+
+    #[test]
+    fn morphs_to_the_clearly_cheaper_shape_and_back_when_clear() {
+        let mut f = assigned(Equilateral);
+        let heard = Heard {
+            obstacle_in_scan: true,
+            obstacle_in_avoid: true,
+        };
+        f.step(10, 0.2, 0.02, heard, &no_bids, &P());
+        // Line: 0.02 + 0.03; equilateral 0.2 + 0.3; right 0.2 + 0.2, for FP1 then FP2.
+        let cost = |k: ShapeKind, fp: usize| match (k, fp) {
+            (Line, 1) => 0.02,
+            (Line, _) => 0.03,
+            (Equilateral, 1) => 0.2,
+            (Equilateral, _) => 0.3,
+            (_, _) => 0.2,
+        };
+        let round = |fp: usize| {
+            move |_: u32, _: u64| -> Vec<Bid> {
+                let robot = fp; // robot 1 takes FP1, robot 2 FP2
+                [Line, Equilateral, Right]
+                    .into_iter()
+                    .map(|shape| Bid {
+                        robot,
+                        shape,
+                        fp,
+                        cost_m: cost(shape, fp),
+                    })
+                    .collect()
+            }
+        };
+        f.step(11, 0.22, 0.02, heard, &round(1), &P());
+        let changes = f.step(12, 0.24, 0.02, heard, &round(2), &P());
+        assert_eq!(
+            changes,
+            vec![Change::Morphed {
+                from: Equilateral,
+                to: Line
+            }]
+        );
+        assert_eq!(f.current.kind, Line);
+        assert!((f.current.total_cost_m() - 0.05).abs() < 1e-12);
+        // Clear of obstacles: back to the starting shape once the morph timer allows.
+        let clear = Heard::default();
+        f.step(13, 0.26, 0.02, clear, &no_bids, &P());
+        assert!(f.evaluating(), "regeneration starts");
+        f.step(
+            14,
+            0.28,
+            0.02,
+            clear,
+            &|_, _| {
+                vec![Bid {
+                    robot: 1,
+                    shape: Equilateral,
+                    fp: 1,
+                    cost_m: 0.3,
+                }]
+            },
+            &P(),
+        );
+        let early = f.step(
+            15,
+            0.30,
+            0.02,
+            clear,
+            &|_, _| {
+                vec![Bid {
+                    robot: 2,
+                    shape: Equilateral,
+                    fp: 2,
+                    cost_m: 0.3,
+                }]
+            },
+            &P(),
+        );
+        assert!(early.is_empty(), "within T_morph of the last morph");
+        assert_eq!(f.current.kind, Line);
+        // A later evaluation succeeds.
+        let mut t = 0.32;
+        for k in 16..60 {
+            let bids = |_: u32, _: u64| {
+                vec![
+                    Bid {
+                        robot: 1,
+                        shape: Equilateral,
+                        fp: 1,
+                        cost_m: 0.3,
+                    },
+                    Bid {
+                        robot: 2,
+                        shape: Equilateral,
+                        fp: 2,
+                        cost_m: 0.3,
+                    },
+                ]
+            };
+            if !f.step(k, t, 0.02, clear, &bids, &P()).is_empty() {
+                break;
+            }
+            t += 0.02;
+        }
+        assert_eq!(f.current.kind, Equilateral);
+        assert!(t - 0.24 >= 0.5 - 1e-9);
+    }
+
+    #[test]
+    fn scale_shrinks_while_obstacles_are_seen_and_grows_back() {
+        let mut f = assigned(Line);
+        for k in 0..2000 {
+            f.step(
+                k,
+                k as f64 * 0.02,
+                0.02,
+                Heard {
+                    obstacle_in_scan: true,
+                    obstacle_in_avoid: false,
+                },
+                &no_bids,
+                &P(),
+            );
+        }
+        assert!((f.scale - 0.611).abs() < 1e-9);
+        for k in 2000..4000 {
+            f.step(k, k as f64 * 0.02, 0.02, Heard::default(), &no_bids, &P());
+        }
+        assert_eq!(f.scale, 1.0);
+    }
+
+    #[test]
+    fn a_shape_nobody_can_bid_for_is_given_up() {
+        let mut f = assigned(Equilateral);
+        let heard = Heard {
+            obstacle_in_scan: true,
+            obstacle_in_avoid: true,
+        };
+        for k in 10..30 {
+            f.step(k, k as f64 * 0.02, 0.02, heard, &no_bids, &P());
+        }
+        // Evaluations come and go; without bids nothing changes.
+        assert_eq!(f.current.kind, Equilateral);
+        assert!(
+            f.epoch >= 2,
+            "a stalled evaluation ends and a new one starts"
+        );
+    }
+}
