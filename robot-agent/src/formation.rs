@@ -390,3 +390,45 @@ mod tests {
         );
     }
 }
+
+#[cfg(test)]
+mod transition_tests {
+    use super::*;
+    use crate::morphing::{connected_to_leader, transition_matrix};
+    use proptest::prelude::*;
+
+    proptest! {
+        /// Whatever the bids, at every step of a morph the assignment in use connects every
+        /// robot to the FL, the FL keeps FP 0, and the transition moves each robot to one FP.
+        #[test]
+        fn no_robot_is_ever_disconnected_from_the_leader(
+            n in 3usize..9,
+            start in 0u8..3,
+            costs in proptest::collection::vec(0.0f64..1.0, 400),
+        ) {
+            let kind = ShapeKind::from_code(start).unwrap();
+            let mut f = Formation::new(kind, ShapeKind::ALL.to_vec(), 0.36, 0.611, 1);
+            f.current = Assignment::with_leader(kind, 0.36, n, 0);
+            for fp in 1..n {
+                f.current.robot_of_fp[fp] = Some(fp);
+            }
+            f.current.phase = Phase::Done;
+            let members: Vec<usize> = (0..n).collect();
+            let heard = Heard { obstacle_in_scan: true, obstacle_in_avoid: true };
+            let mut c = costs.iter().cycle();
+            for step in 0..40u64 {
+                // Every robot bids a random cost for every open FP of every candidate.
+                let open: Vec<(ShapeKind, usize)> = f.bidding().iter().flat_map(|a| a.open_fps().into_iter().map(move |fp| (a.kind, fp))).collect();
+                let bids: Vec<Bid> = open.iter().flat_map(|&(shape, fp)| (1..n).map(move |robot| (shape, fp, robot))).map(|(shape, fp, robot)| Bid { robot, shape, fp, cost_m: *c.next().unwrap() }).collect();
+                let before = f.current.clone();
+                let changes = f.step(step, step as f64 * 0.5, 0.02, heard, &|_, _| bids.clone(), &Params::default());
+                prop_assert!(connected_to_leader(&f.current.adjacency(n), 0, &members));
+                prop_assert_eq!(f.current.leader(), Some(0));
+                if !changes.is_empty() {
+                    let t = transition_matrix(&before.robot_of_fp, &f.current.robot_of_fp);
+                    prop_assert_eq!(t.sum() as usize, n, "every robot moves to exactly one FP");
+                }
+            }
+        }
+    }
+}

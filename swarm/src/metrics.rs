@@ -4,9 +4,7 @@
 use glam::DVec2;
 use serde_json::{json, Map, Value};
 use shared_types::geometry::Obstacles;
-use shared_types::msg::agent_to_launcher::{
-    Status, MODE_ESCAPING, MODE_NORMAL, MODE_WALL_FOLLOWING, NONE,
-};
+use shared_types::msg::agent_to_launcher::{Status, MODE_ESCAPING, MODE_WALL_FOLLOWING, NONE};
 use shared_types::msg::world_to_observers::{
     RobotTruth, CONTACT_OBSTACLE, CONTACT_ROBOT, SLOT_ACTIVE, SLOT_EMPTY,
 };
@@ -21,6 +19,8 @@ pub const ARRIVED_M: f64 = 0.05;
 const SETTLE_S: f64 = 1.0;
 /// The run ends this long after the FL arrived even if the formation never settles, s.
 const SETTLE_LIMIT_S: f64 = 20.0;
+/// A robot out of a mode for less than this and back in is the same episode, s.
+const EPISODE_GAP_S: f64 = 1.0;
 /// Positions are kept for the trajectory every this many steps.
 pub const TRACE_EVERY: u64 = 5;
 
@@ -79,8 +79,8 @@ pub struct Metrics {
     /// Robots lost (no LL in sight) at the last step.
     pub lost_now: usize,
     last_assignment: Vec<(u16, u16, u8)>,
-    /// Each robot's mode at the last step, for the wall_follow and escape events.
-    modes: Vec<u8>,
+    /// When each robot was last wall following and escaping, s (for one event per episode).
+    in_mode_s: Vec<[Option<f64>; 2]>,
     shape_now: Option<u8>,
     shrinking: bool,
     pub fl: Option<usize>,
@@ -123,7 +123,7 @@ impl Metrics {
             lost: vec![],
             lost_now: 0,
             last_assignment: vec![],
-            modes: vec![],
+            in_mode_s: vec![],
             shape_now: None,
             shrinking: false,
             fl: None,
@@ -167,7 +167,7 @@ impl Metrics {
         if self.traces.len() < n {
             self.traces.resize(n, vec![]);
             self.lost.resize(n, false);
-            self.modes.resize(n, MODE_NORMAL);
+            self.in_mode_s.resize(n, [None; 2]);
         }
         let pos: Vec<DVec2> = robots.iter().map(|r| DVec2::new(r.x_m, r.y_m)).collect();
         let present = |i: usize| robots[i].slot != SLOT_EMPTY;
@@ -353,56 +353,61 @@ impl Metrics {
         active: &[usize],
         status_of: &dyn Fn(usize) -> Option<Status>,
     ) {
-        let mut scale = None;
         for &i in active {
             let Some(s) = status_of(i) else { continue };
             if s.sees_obstacle != 0 {
                 self.last_obstacle_seen_s = Some(t_s);
             }
-            let was = self.modes[i];
-            if s.mode != was {
-                match s.mode {
-                    MODE_WALL_FOLLOWING => {
-                        self.events
-                            .push(event(t_s, "wall_follow", json!({"robot": i, "fp": s.fp})))
-                    }
-                    MODE_ESCAPING => {
-                        self.events
-                            .push(event(t_s, "escape", json!({"robot": i, "fp": s.fp})))
-                    }
-                    _ => {}
+            // One event per episode: a robot that drops out of a mode for a moment and back
+            // in is the same episode.
+            for (k, (mode, kind)) in [
+                (MODE_WALL_FOLLOWING, "wall_follow"),
+                (MODE_ESCAPING, "escape"),
+            ]
+            .into_iter()
+            .enumerate()
+            {
+                if s.mode != mode {
+                    continue;
                 }
-                self.modes[i] = s.mode;
-            }
-            if s.fp == 0 || scale.is_none() {
-                scale = Some(s.scale);
-                if self.shape_now.is_some_and(|sh| sh != s.shape) && s.fp == 0 {
-                    let name = |c: u8| ShapeKind::from_code(c).map_or("?", ShapeKind::name);
-                    let from = self.shape_now.map_or("?", name);
-                    self.events.push(event(
-                        t_s,
-                        "morphed",
-                        json!({"from": from, "to": name(s.shape)}),
-                    ));
+                if self.in_mode_s[i][k].is_none_or(|last| t_s - last > EPISODE_GAP_S) {
+                    self.events
+                        .push(event(t_s, kind, json!({"robot": i, "fp": s.fp})));
                 }
-                if s.fp == 0 {
-                    self.shape_now = Some(s.shape);
-                }
+                self.in_mode_s[i][k] = Some(t_s);
             }
         }
-        if let Some(scale) = scale {
-            if scale < 1.0 && !self.shrinking {
-                self.shrinking = true;
-                self.events.push(event(
-                    t_s,
-                    "scaled",
-                    json!({"to": "shrinking", "scale": scale}),
-                ));
-            } else if scale >= 1.0 && self.shrinking {
-                self.shrinking = false;
-                self.events
-                    .push(event(t_s, "scaled", json!({"to": "full", "scale": scale})));
-            }
+        // Shape and scale are the formation's: every agent holds the same; read the FL's.
+        let Some(fl) = active
+            .iter()
+            .filter_map(|&i| status_of(i))
+            .find(|s| s.fp == 0)
+        else {
+            return;
+        };
+        if let Some(was) = self.shape_now.filter(|&sh| sh != fl.shape) {
+            let name = |c: u8| ShapeKind::from_code(c).map_or("?", ShapeKind::name);
+            self.events.push(event(
+                t_s,
+                "morphed",
+                json!({"from": name(was), "to": name(fl.shape)}),
+            ));
+        }
+        self.shape_now = Some(fl.shape);
+        if fl.scale < 1.0 && !self.shrinking {
+            self.shrinking = true;
+            self.events.push(event(
+                t_s,
+                "scaled",
+                json!({"to": "shrinking", "scale": fl.scale}),
+            ));
+        } else if fl.scale >= 1.0 && self.shrinking {
+            self.shrinking = false;
+            self.events.push(event(
+                t_s,
+                "scaled",
+                json!({"to": "full", "scale": fl.scale}),
+            ));
         }
     }
 

@@ -183,11 +183,17 @@ pub fn trajectory_svg(s: &Scenario, m: &Metrics) -> String {
             v.y(start) + 4.0
         );
     }
-    for e in &m.events {
-        let Some(robot) = e.detail.get("robot").and_then(|r| r.as_u64()) else {
-            continue;
-        };
-        let Some(trace) = m.traces.get(robot as usize) else {
+    for (n, e) in m.events.iter().filter(|e| e.kind != "assigned").enumerate() {
+        // Alternate label heights so that neighbouring events stay readable.
+        let lift = 6.0 + 14.0 * (n % 2) as f64;
+        // An event of the whole formation (a morph, scaling) is drawn at the FL.
+        let robot = e
+            .detail
+            .get("robot")
+            .and_then(|r| r.as_u64())
+            .map(|r| r as usize)
+            .or(m.fl);
+        let Some(trace) = robot.and_then(|r| m.traces.get(r)) else {
             continue;
         };
         let k = ((e.t_s / m.dt_s()) as usize / crate::metrics::TRACE_EVERY as usize)
@@ -196,7 +202,18 @@ pub fn trajectory_svg(s: &Scenario, m: &Metrics) -> String {
         let colour = match e.kind {
             "collision" => "#e00",
             "broken" | "robot_failed" => "#f80",
+            "morphed" | "scaled" => "#808",
             _ => "#06c",
+        };
+        let label = match (e.detail.get("from"), e.detail.get("to")) {
+            (Some(f), Some(t)) => format!(
+                "{} {} to {}",
+                e.kind,
+                f.as_str().unwrap_or("?"),
+                t.as_str().unwrap_or("?")
+            ),
+            (None, Some(t)) => format!("{} {}", e.kind, t.as_str().unwrap_or("?")),
+            _ => e.kind.to_string(),
         };
         let _ = writeln!(
             o,
@@ -204,8 +221,8 @@ pub fn trajectory_svg(s: &Scenario, m: &Metrics) -> String {
             v.x(p),
             v.y(p),
             v.x(p) + 6.0,
-            v.y(p) - 6.0,
-            e.kind
+            v.y(p) - lift,
+            label
         );
     }
     let _ = writeln!(
