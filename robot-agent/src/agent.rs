@@ -82,7 +82,13 @@ pub struct Agent {
     /// Where the FP was when an LL was last in sight, carried along with the formation's
     /// motion while none is (world frame, m).
     last_fp: Option<DVec2>,
+    /// Each robot's last marker and its step; this step's markers with short gaps filled.
+    last_seen: Vec<Option<(Pose, u64)>>,
+    markers: Vec<Option<Pose>>,
 }
+
+/// A marker missing for up to this many steps is taken to be where it was last seen.
+const MARKER_HOLD_STEPS: u64 = 5;
 
 impl Agent {
     pub fn new(cfg: AgentConfig) -> Self {
@@ -94,7 +100,8 @@ impl Agent {
             cfg.params.spacing_m,
             min,
             cfg.round_lag_steps,
-        );
+        )
+        .expecting(cfg.robots);
         Self {
             cfg,
             path,
@@ -105,6 +112,8 @@ impl Agent {
             motion: None,
             escape: Escape::default(),
             last_fp: None,
+            last_seen: vec![],
+            markers: vec![],
         }
     }
 
@@ -132,11 +141,12 @@ impl Agent {
             &self.cfg.params,
         );
 
+        self.remember_markers(inp.step, inp.markers);
         let seen = match self.own {
             Some(own) => sightings(
                 me,
                 own,
-                inp.markers,
+                &self.markers,
                 &inp.scan,
                 self.cfg.r_scan_m,
                 self.cfg.radius_m,
@@ -197,6 +207,22 @@ impl Agent {
 
     fn is_leader(&self) -> bool {
         self.formation.current.leader() == Some(self.cfg.robot)
+    }
+
+    /// The markers of this step, with a robot whose marker the camera missed for a step or two
+    /// kept where it was last seen: a dropped frame is not a lost leader.
+    fn remember_markers(&mut self, step: u64, markers: &[Option<Pose>]) {
+        self.last_seen
+            .resize(markers.len().max(self.last_seen.len()), None);
+        self.markers.clear();
+        for (j, m) in markers.iter().enumerate() {
+            if let Some(p) = m {
+                self.last_seen[j] = Some((*p, step));
+            }
+            let held =
+                self.last_seen[j].filter(|(_, k)| step.saturating_sub(*k) <= MARKER_HOLD_STEPS);
+            self.markers.push(held.map(|(p, _)| p));
+        }
     }
 
     fn update_own_pose(&mut self, marker: Option<Pose>) {

@@ -10,6 +10,8 @@ use shared_types::shape::ShapeKind;
 pub struct AgentConfig {
     /// This robot's index (its marker id).
     pub robot: usize,
+    /// Robots in the run at the start: the leader election waits for all of them.
+    pub robots: usize,
     pub params: Params,
     /// Control period, s.
     pub dt_s: f64,
@@ -38,6 +40,7 @@ impl AgentConfig {
     pub fn from_scenario(s: &Scenario, robot: usize) -> Self {
         Self {
             robot,
+            robots: s.robot_count(),
             params: s.params.clone(),
             dt_s: s.dt_s,
             radius_m: s.robot.radius_m(),

@@ -8,6 +8,8 @@ use crate::scaling::next_scale;
 use shared_types::params::Params;
 use shared_types::shape::ShapeKind;
 
+/// The leader election waits at most this many rounds for every robot to bid.
+pub const ELECTION_PATIENCE_ROUNDS: u32 = 25;
 /// A candidate shape that has had this many rounds with nothing assigned is given up.
 const STALL_ROUNDS: u32 = 5;
 
@@ -63,6 +65,9 @@ pub struct Formation {
     /// The step at which the open round's bids were sent.
     round_step: Option<u64>,
     round_lag: u64,
+    /// Robots the leader election waits for, and the rounds it has waited.
+    expected_robots: usize,
+    election_rounds: u32,
 }
 
 impl Formation {
@@ -84,6 +89,8 @@ impl Formation {
             evaluation: None,
             round_step: None,
             round_lag: round_lag.max(1),
+            expected_robots: 0,
+            election_rounds: 0,
         }
     }
 
@@ -125,7 +132,11 @@ impl Formation {
 
         if let Some(sent) = self.round_step.filter(|&s| step >= s + self.round_lag) {
             let heard_bids = bids(self.epoch, sent);
-            if self.current.phase != Phase::Done {
+            if self.current.phase == Phase::ElectLeader && !self.election_complete(&heard_bids) {
+                // Wait (a while) for every robot of the run to bid, so that a robot whose
+                // marker was missing at the first round is not left out of the formation.
+                self.election_rounds += 1;
+            } else if self.current.phase != Phase::Done {
                 self.current.resolve(&heard_bids);
                 if self.current.phase == Phase::Done {
                     changes.push(Change::Assigned);
@@ -157,6 +168,24 @@ impl Formation {
             self.round_step = Some(step);
         }
         changes
+    }
+
+    fn election_complete(&self, bids: &[Bid]) -> bool {
+        let mut bidders: Vec<usize> = bids
+            .iter()
+            .filter(|b| b.fp == 0 && b.shape == self.current.kind)
+            .map(|b| b.robot)
+            .collect();
+        bidders.sort_unstable();
+        bidders.dedup();
+        bidders.len() >= self.expected_robots || self.election_rounds >= ELECTION_PATIENCE_ROUNDS
+    }
+
+    /// Sets how many robots the leader election waits for (at most
+    /// [`ELECTION_PATIENCE_ROUNDS`] rounds).
+    pub fn expecting(mut self, robots: usize) -> Self {
+        self.expected_robots = robots;
+        self
     }
 
     fn maybe_evaluate(&mut self, heard: Heard) {

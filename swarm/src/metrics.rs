@@ -6,7 +6,7 @@ use serde_json::{json, Map, Value};
 use shared_types::geometry::Obstacles;
 use shared_types::msg::agent_to_launcher::{Status, MODE_ESCAPING, MODE_WALL_FOLLOWING, NONE};
 use shared_types::msg::world_to_observers::{
-    RobotTruth, CONTACT_OBSTACLE, CONTACT_ROBOT, SLOT_ACTIVE, SLOT_EMPTY,
+    RobotTruth, CONTACT_OBSTACLE, CONTACT_ROBOT, SLOT_ACTIVE, SLOT_EMPTY, SLOT_STOPPED,
 };
 use shared_types::scenario::Scenario;
 use shared_types::shape::{fp_from_lls, ShapeKind};
@@ -78,6 +78,10 @@ pub struct Metrics {
     lost: Vec<bool>,
     /// Robots lost (no LL in sight) at the last step.
     pub lost_now: usize,
+    /// Active robots without a FP at the last step.
+    pub unassigned_now: usize,
+    /// Robots world-sim has stopped (their agents went silent).
+    stopped: Vec<bool>,
     last_assignment: Vec<(u16, u16, u8)>,
     /// When each robot was last wall following and escaping, s (for one event per episode).
     in_mode_s: Vec<[Option<f64>; 2]>,
@@ -122,6 +126,8 @@ impl Metrics {
             broken: false,
             lost: vec![],
             lost_now: 0,
+            unassigned_now: 0,
+            stopped: vec![],
             last_assignment: vec![],
             in_mode_s: vec![],
             shape_now: None,
@@ -150,23 +156,39 @@ impl Metrics {
 
     /// The FL reached the destination and no follower is lost.
     pub fn completed(&self) -> bool {
-        self.arrived_s.is_some() && self.lost_now == 0
+        self.arrived_s.is_some() && self.lost_now == 0 && self.unassigned_now == 0
     }
 
-    /// Takes step `step`: the true state at the step and each agent's status for it.
+    /// Why the run is over, if it is: "settled", or "settle_timeout" when the FL arrived but
+    /// the formation did not settle within the limit.
+    pub fn end_reason(&self) -> Option<&'static str> {
+        if self.settled {
+            Some("settled")
+        } else if self.finished() {
+            Some("settle_timeout")
+        } else {
+            None
+        }
+    }
+
+    /// Takes step `step`: the true state at the step (with world-sim's count of contacts so
+    /// far) and each agent's status for it.
     pub fn observe(
         &mut self,
         step: u64,
         t_s: f64,
         robots: &[RobotTruth],
+        contacts_total: u64,
         statuses: &[Option<Status>],
     ) {
         self.steps = step + 1;
+        self.collisions = contacts_total;
         self.sim_time_s = t_s;
         let n = robots.len();
         if self.traces.len() < n {
             self.traces.resize(n, vec![]);
             self.lost.resize(n, false);
+            self.stopped.resize(n, false);
             self.in_mode_s.resize(n, [None; 2]);
         }
         let pos: Vec<DVec2> = robots.iter().map(|r| DVec2::new(r.x_m, r.y_m)).collect();
@@ -175,7 +197,6 @@ impl Metrics {
         // Contacts, distances, clearances.
         for (i, r) in robots.iter().enumerate().filter(|(i, _)| present(*i)) {
             if r.new_contact & CONTACT_OBSTACLE != 0 {
-                self.collisions += 1;
                 self.events.push(event(
                     t_s,
                     "collision",
@@ -183,12 +204,19 @@ impl Metrics {
                 ));
             }
             if r.new_contact & CONTACT_ROBOT != 0 {
-                self.collisions += 1;
-                self.events.push(event(
-                    t_s,
-                    "collision",
-                    json!({"robot": i, "with": "robot"}),
-                ));
+                // Both robots of a pair say so; the event names the pair once.
+                let touching = |j: usize| {
+                    j != i && present(j) && pos[i].distance(pos[j]) <= 2.0 * self.radius_m + 1e-5
+                };
+                let other =
+                    (0..n).find(|&j| touching(j) && robots[j].new_contact & CONTACT_ROBOT != 0);
+                if other.is_none_or(|j| j > i) {
+                    self.events.push(event(
+                        t_s,
+                        "collision",
+                        json!({"robot": i, "with": "robot", "other": other}),
+                    ));
+                }
             }
             for j in 0..i {
                 if present(j) {
@@ -293,6 +321,20 @@ impl Metrics {
             all_in_place &= full_start_shape;
         }
         self.lost_now = active.iter().filter(|&&i| self.lost[i]).count();
+        self.unassigned_now = active
+            .iter()
+            .filter(|&&i| status_of(i).is_none_or(|s| s.fp == NONE))
+            .count();
+        for (i, r) in robots.iter().enumerate() {
+            if r.slot == SLOT_STOPPED && !self.stopped[i] {
+                self.stopped[i] = true;
+                self.events.push(event(
+                    t_s,
+                    "robot_failed",
+                    json!({"robot": i, "cause": "its agent stopped answering"}),
+                ));
+            }
+        }
         self.mean_now_m = if step_n > 0 {
             step_sum / step_n as f64
         } else {

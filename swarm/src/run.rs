@@ -128,6 +128,7 @@ pub fn run(s: &Scenario, opts: &RunOptions) -> Result<RunOutcome, RunError> {
         if termination_requested() {
             break "interrupted".into();
         }
+        let exited = children.exited();
         if truth_event.timed_wait(|_| {}, POLL).is_err() {
             break "interrupted".into();
         }
@@ -164,6 +165,7 @@ pub fn run(s: &Scenario, opts: &RunOptions) -> Result<RunOutcome, RunError> {
                 t.step,
                 t.t_s,
                 &t.robots[..n],
+                t.contacts_total,
                 &current[..n.min(current.len())],
             );
             if t.step.is_multiple_of(25) {
@@ -173,14 +175,16 @@ pub fn run(s: &Scenario, opts: &RunOptions) -> Result<RunOutcome, RunError> {
                     t.t_s, metrics.mean_now_m, metrics.collisions
                 ));
             }
-            if metrics.finished() {
-                break 'run "settled".into();
+            if let Some(why) = metrics.end_reason() {
+                break 'run why.into();
             }
             if t.step + 1 >= max_steps {
                 break 'run "duration".into();
             }
         }
-        if let Some(who) = children.exited() {
+        // Checked before this pass drained the buffers: whatever a child sent before it exited
+        // has been taken.
+        if let Some(who) = exited {
             if !seen_any {
                 children.stop();
                 bar.finish_and_clear();

@@ -66,15 +66,17 @@ pub fn trajectory_svg(s: &Scenario, m: &Metrics) -> String {
         v.height_px + 40.0
     );
     let _ = writeln!(o, r#"<rect width="100%" height="100%" fill="white"/>"#);
-    // A 1 m grid.
-    let (x0, x1, y0, y1) = (
-        lo.x.ceil() as i64,
-        hi.x.floor() as i64,
-        lo.y.ceil() as i64,
-        hi.y.floor() as i64,
-    );
-    for gx in x0..=x1 {
-        let (a, b) = (DVec2::new(gx as f64, lo.y), DVec2::new(gx as f64, hi.y));
+    // A grid of 1 m, or of a power of ten large enough for at most 60 lines.
+    let step = 10f64
+        .powf((span.max_element() / 60.0).log10().ceil())
+        .max(1.0);
+    let lines = |from: f64, to: f64| {
+        let k0 = (from / step).ceil() as i64;
+        let k1 = (to / step).floor() as i64;
+        (k0..=k1).map(move |k| k as f64 * step)
+    };
+    for gx in lines(lo.x, hi.x) {
+        let (a, b) = (DVec2::new(gx, lo.y), DVec2::new(gx, hi.y));
         let _ = writeln!(
             o,
             r##"<line x1="{:.1}" y1="{:.1}" x2="{:.1}" y2="{:.1}" stroke="#eee"/><text x="{:.1}" y="{:.1}" fill="#999">{gx} m</text>"##,
@@ -86,8 +88,8 @@ pub fn trajectory_svg(s: &Scenario, m: &Metrics) -> String {
             v.y(a) - 2.0
         );
     }
-    for gy in y0..=y1 {
-        let (a, b) = (DVec2::new(lo.x, gy as f64), DVec2::new(hi.x, gy as f64));
+    for gy in lines(lo.y, hi.y) {
+        let (a, b) = (DVec2::new(lo.x, gy), DVec2::new(hi.x, gy));
         let _ = writeln!(
             o,
             r##"<line x1="{:.1}" y1="{:.1}" x2="{:.1}" y2="{:.1}" stroke="#eee"/>"##,

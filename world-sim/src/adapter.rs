@@ -173,6 +173,16 @@ pub fn run(args: &ChildArgs) -> Result<(), WorldError> {
         publish_truth(&truth_pub, &world, k, t_s, end);
         let _ = truth_event.notify();
         if end {
+            // Tell every agent the run is over.
+            for (scan, wake) in scans.iter().zip(&wakes).take(n) {
+                let _ = scan.send_copy(Scan {
+                    step: k,
+                    t_s,
+                    end: 1,
+                    ..Scan::default()
+                });
+                let _ = wake.notify();
+            }
             break;
         }
         for i in 0..n {
@@ -204,7 +214,7 @@ pub fn run(args: &ChildArgs) -> Result<(), WorldError> {
         // Collect the commands for step k.
         answered.iter_mut().for_each(|a| *a = false);
         let step_start = Instant::now();
-        let wake_at = clock0 + dt * (k as u32 + 1);
+        let wake_at = clock0 + dt.mul_f64((k + 1) as f64);
         loop {
             if termination_requested() {
                 return Ok(());
@@ -264,6 +274,7 @@ fn publish_truth(
     t.t_s = t_s;
     t.count = world.robots.len() as u32;
     t.end = end as u32;
+    t.contacts_total = world.contacts_total;
     for (out, r) in t.robots.iter_mut().zip(&world.robots) {
         *out = RobotTruth {
             x_m: r.pose.x,

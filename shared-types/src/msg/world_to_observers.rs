@@ -48,6 +48,8 @@ pub struct Truth {
     pub count: u32,
     /// Set on the last message of a run.
     pub end: u32,
+    /// Contacts begun so far (a pair of robots touching counts once), as world-sim counts them.
+    pub contacts_total: u64,
     pub robots: [RobotTruth; MAX_ROBOTS],
 }
 
@@ -58,10 +60,11 @@ impl Default for Truth {
             t_s: 0.0,
             count: 0,
             end: 0,
+            contacts_total: 0,
             robots: [RobotTruth::default(); MAX_ROBOTS],
         }
     }
 }
 
 const _: () = assert!(core::mem::size_of::<RobotTruth>() == 48);
-const _: () = assert!(core::mem::size_of::<Truth>() == 24 + 48 * MAX_ROBOTS);
+const _: () = assert!(core::mem::size_of::<Truth>() == 32 + 48 * MAX_ROBOTS);

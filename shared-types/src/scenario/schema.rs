@@ -41,8 +41,8 @@ pub struct Scenario {
     /// Limit of simulated time, s (150).
     #[serde(default = "default_duration")]
     pub duration_s: f64,
-    /// Wall time a lockstep step waits for an agent that does not answer, s (1.0). Not in
-    /// the contract; realtime runs use dt instead.
+    /// Wall time a lockstep step waits for an agent that does not answer before its robot is
+    /// stopped, s (5.0). Not in the contract. In realtime, an agent silent this long is stopped.
     #[serde(default = "default_deadline")]
     pub step_deadline_s: f64,
     #[serde(default)]
@@ -74,7 +74,7 @@ fn default_duration() -> f64 {
     150.0
 }
 fn default_deadline() -> f64 {
-    1.0
+    5.0
 }
 
 /// Every robot (an eBug).

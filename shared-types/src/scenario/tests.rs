@@ -152,3 +152,14 @@ fn events_take_exactly_one_action() {
     );
     assert_eq!(e.key, "events.0.kill");
 }
+
+#[test]
+fn absurd_magnitudes_are_rejected() {
+    let e = err(MINIMAL, &["formation.destination=[1e308, 0.0]"]);
+    assert_eq!(e.key, "formation.destination.0");
+    assert!(e.message.contains("10000"), "{e}");
+    let e = err(MINIMAL, &["duration_s=1e30"]);
+    assert_eq!(e.key, "duration_s");
+    let e = err(MINIMAL, &["step_deadline_s=1e30"]);
+    assert_eq!(e.key, "step_deadline_s");
+}

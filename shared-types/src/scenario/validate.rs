@@ -53,6 +53,28 @@ fn in_range(key: &str, v: f64, lo: f64, hi: f64, what: &str) -> R {
     }
 }
 
+/// Farthest a coordinate may be from the origin, m.
+pub const MAX_COORDINATE_M: f64 = 1e4;
+/// Most steps a run may have.
+pub const MAX_STEPS: f64 = 1e7;
+
+fn coordinate(key: &str, v: f64) -> R {
+    finite(key, v)?;
+    if v.abs() <= MAX_COORDINATE_M {
+        Ok(())
+    } else {
+        Err(ScenarioError::new(
+            key,
+            format!("{v} is not allowed: must be within ±{MAX_COORDINATE_M} m"),
+        ))
+    }
+}
+
+fn point(key: &str, p: [f64; 2]) -> R {
+    coordinate(&format!("{key}.0"), p[0])?;
+    coordinate(&format!("{key}.1"), p[1])
+}
+
 fn points(key: &str, pts: &[[f64; 2]], min: usize) -> R {
     if pts.len() < min {
         return Err(ScenarioError::new(
@@ -62,7 +84,7 @@ fn points(key: &str, pts: &[[f64; 2]], min: usize) -> R {
     }
     for (i, p) in pts.iter().enumerate() {
         for (j, c) in p.iter().enumerate() {
-            finite(&format!("{key}.{i}.{j}"), *c)?;
+            coordinate(&format!("{key}.{i}.{j}"), *c)?;
         }
     }
     Ok(())
@@ -81,7 +103,22 @@ pub fn validate(s: &Scenario) -> R {
         "a control period between 0.0001 and 0.5 s",
     )?;
     positive("duration_s", s.duration_s, "seconds")?;
-    positive("step_deadline_s", s.step_deadline_s, "seconds")?;
+    if s.duration_s / s.dt_s > MAX_STEPS {
+        return Err(ScenarioError::new(
+            "duration_s",
+            format!(
+                "{} is not allowed: at most {MAX_STEPS} steps of dt_s",
+                s.duration_s
+            ),
+        ));
+    }
+    in_range(
+        "step_deadline_s",
+        s.step_deadline_s,
+        1e-3,
+        3600.0,
+        "between 0.001 and 3600 s",
+    )?;
 
     positive("robot.diameter_m", s.robot.diameter_m, "metres")?;
     positive("robot.wheel_base_m", s.robot.wheel_base_m, "metres")?;
@@ -149,7 +186,7 @@ pub fn validate(s: &Scenario) -> R {
             ),
         ));
     }
-    points("formation.destination", &[f.destination], 1)?;
+    point("formation.destination", f.destination)?;
 
     validate_params(s)?;
 
@@ -172,7 +209,7 @@ pub fn validate(s: &Scenario) -> R {
     }
     for (i, r) in s.robots.iter().enumerate() {
         for (j, c) in r.pose.iter().enumerate() {
-            finite(&format!("robots.{i}.pose.{j}"), *c)?;
+            coordinate(&format!("robots.{i}.pose.{j}"), *c)?;
         }
     }
 
@@ -213,7 +250,7 @@ pub fn validate(s: &Scenario) -> R {
             }
             (None, Some(p)) => {
                 for (j, c) in p.iter().enumerate() {
-                    finite(&format!("{key}.spawn.{j}"), c.to_owned())?;
+                    coordinate(&format!("{key}.spawn.{j}"), *c)?;
                 }
             }
             _ => return Err(ScenarioError::new(key, "an event takes exactly one of `kill = ROBOT` or `spawn = [x, y, yaw]`, with `at_s`")),
@@ -310,12 +347,19 @@ fn validate_obstacle(key: &str, o: &super::ObstacleSpec) -> R {
     }
     if let Some(f) = &o.funnel {
         let k = |n: &str| format!("{key}.funnel.{n}");
-        finite(&k("throat_x_m"), f.throat_x_m)?;
-        finite(&k("center_y_m"), f.center_y_m)?;
+        coordinate(&k("throat_x_m"), f.throat_x_m)?;
+        coordinate(&k("center_y_m"), f.center_y_m)?;
         positive(&k("path_width_m"), f.path_width_m, "metres")?;
         positive(&k("mouth_width_m"), f.mouth_width_m, "metres")?;
         positive(&k("taper_m"), f.taper_m, "metres")?;
         non_negative(&k("throat_m"), f.throat_m, "metres")?;
+        for (n, v) in [
+            ("mouth_width_m", f.mouth_width_m),
+            ("taper_m", f.taper_m),
+            ("throat_m", f.throat_m),
+        ] {
+            coordinate(&k(n), v)?;
+        }
         if f.path_width_m > f.mouth_width_m {
             return Err(ScenarioError::new(
                 k("path_width_m"),
@@ -327,8 +371,9 @@ fn validate_obstacle(key: &str, o: &super::ObstacleSpec) -> R {
         }
     }
     if let Some(c) = &o.circle {
-        points(&format!("{key}.circle.center"), &[c.center], 1)?;
+        point(&format!("{key}.circle.center"), c.center)?;
         positive(&format!("{key}.circle.radius_m"), c.radius_m, "metres")?;
+        coordinate(&format!("{key}.circle.radius_m"), c.radius_m)?;
     }
     Ok(())
 }
