@@ -11,7 +11,7 @@
 
 use crate::angular::angular_velocity;
 use crate::assignment::{Assignment, Bid, Phase};
-use crate::avoidance::{slow_down, turn_away};
+use crate::avoidance::{from_forward, slow_down, turn_away};
 use crate::config::AgentConfig;
 use crate::cost::{bid_cost, body_to_formation, fp_error, FpError};
 use crate::escape::{escape_cmd, Escape};
@@ -29,6 +29,7 @@ use shared_types::msg::agent_to_agent::{
 use shared_types::msg::agent_to_launcher::{
     Status, MODE_AVOIDING, MODE_ESCAPING, MODE_NORMAL, MODE_UNASSIGNED, MODE_WALL_FOLLOWING,
 };
+use shared_types::params::Params;
 use shared_types::shape::ShapeKind;
 
 /// What the robot has at step `step`.
@@ -373,7 +374,7 @@ impl Agent {
         let mut cmd = match turn_away(objs, p) {
             Some(w_avoid) => {
                 status.mode = MODE_AVOIDING;
-                (v_final, w_avoid)
+                (v_final, w_avoid + avc_pass_through(w, v, objs, p))
             }
             None => (v_final, w),
         };
@@ -384,7 +385,7 @@ impl Agent {
         let resolution = self.cfg.beam_resolution_rad;
         if let Some(run) = self
             .escape
-            .update(t_s, own.yaw, cmd.0, v, away, objs, resolution, p)
+            .update(t_s, own.yaw, cmd.0, away, objs, resolution, p)
         {
             status.mode = MODE_ESCAPING;
             let (ve, we) = escape_cmd(&run, own.yaw, p.k_omega);
@@ -459,6 +460,25 @@ impl Agent {
         let v = velocity(err.e_forward_m(), alpha, beta, v_ff, p.k_v_mps, p.k_v_e0_m);
         let w = angular_velocity(alpha, beta, err.d_error_m(), p.r_dzone_m, p.k_omega);
         Some((v, w, err.d_error_m() > p.r_dzone_m))
+    }
+}
+
+/// The part of the AVC output that survives while avoiding: the paper ignores the AVC then, so
+/// that it does not steer the robot into what it avoids; a turn *away* from every obstacle
+/// within R_avoid cannot do that, and without it a robot beside a wall whose FP lies on the
+/// other side, abeam, could never turn towards it (the turn away from a wall at its side is
+/// nil). So the AVC output is kept when it turns away from them all, dropped otherwise.
+fn avc_pass_through(w_avc: f64, v: f64, objs: &[Object], p: &Params) -> f64 {
+    // Which way the front (or, backing up, the back) swings.
+    let swing = if v >= 0.0 { w_avc } else { -w_avc };
+    let towards_any = objs
+        .iter()
+        .filter(|o| !o.is_robot && o.distance_m <= p.r_avoid_m)
+        .any(|o| from_forward(o.bearing_rad, v) * swing > 0.0);
+    if towards_any {
+        0.0
+    } else {
+        w_avc
     }
 }
 

@@ -78,7 +78,7 @@ pub fn turn_away(objects: &[Object], p: &Params) -> Option<f64> {
     {
         any = true;
         let b = wrap_angle(o.bearing_rad);
-        // Dead ahead turns right, a tie broken one way; the sum of several objects smooths it.
+        // Dead ahead (bearing 0) turns left, a tie broken one way; several objects smooth it.
         let sign = if b > 0.0 { 1.0 } else { -1.0 };
         let omega_i = b - sign * FRAC_PI_2;
         let multp = o.distance_m * (p.omega_min - p.omega_max) / p.r_avoid_m + p.omega_max;

@@ -6,17 +6,20 @@
 //! formation standing at its destination would "escape".) The robot then searches for a
 //! heading theta_escape from the centre of its front arc outwards, one beam to the left and one
 //! to the right at a time, for one where every object within R_avoid is beyond theta_side;
-//! turns to it and drives at the speed it last wanted for T_escape, then resumes the VC.
+//! turns to it and drives for T_escape, then resumes the VC. The paper drives at "the magnitude
+//! of its last v_final", which for a robot that is trapped by definition is about zero; we
+//! drive at V_lock, the formation speed of the paper's experiments.
 
 use crate::perception::Object;
 use shared_types::geometry::wrap_angle;
 use shared_types::params::Params;
+use std::collections::VecDeque;
 
 /// The escape state of one robot.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Escape {
-    /// Since when the robot has been slow, s.
-    slow_since_s: Option<f64>,
+    /// (t_s, v_final) over the last T_trap while away from the FP with an obstacle near.
+    recent: VecDeque<(f64, f64)>,
     /// While escaping: the heading to hold (world frame, rad), speed (m/s) and end time (s).
     pub active: Option<EscapeRun>,
 }
@@ -57,7 +60,6 @@ impl Escape {
         t_s: f64,
         yaw_rad: f64,
         v_final_mps: f64,
-        wanted_mps: f64,
         away: bool,
         objects: &[Object],
         resolution_rad: f64,
@@ -68,24 +70,32 @@ impl Escape {
                 return Some(run);
             }
             self.active = None;
-            self.slow_since_s = None;
+            self.recent.clear();
         }
         let blocked = objects
             .iter()
             .any(|o| !o.is_robot && o.distance_m <= p.r_avoid_m);
-        if v_final_mps.abs() >= p.v_trap_mps || !away || !blocked {
-            self.slow_since_s = None;
+        if !away || !blocked {
+            self.recent.clear();
             return None;
         }
-        let since = *self.slow_since_s.get_or_insert(t_s);
-        if t_s - since < p.t_trap_s {
+        self.recent.push_back((t_s, v_final_mps));
+        while self
+            .recent
+            .front()
+            .is_some_and(|&(t, _)| t_s - t > p.t_trap_s)
+        {
+            self.recent.pop_front();
+        }
+        let span = self.recent.front().map_or(0.0, |&(t, _)| t_s - t);
+        let mean = self.recent.iter().map(|&(_, v)| v).sum::<f64>() / self.recent.len() as f64;
+        if span < p.t_trap_s - 1e-9 || mean.abs() >= p.v_trap_mps {
             return None;
         }
         let bearing = escape_bearing(objects, resolution_rad, p)?;
-        let speed = wanted_mps.abs().clamp(p.v_trap_mps, p.v_lock_mps);
         let run = EscapeRun {
             heading_rad: wrap_angle(yaw_rad + bearing),
-            speed_mps: speed,
+            speed_mps: p.v_lock_mps,
             until_s: t_s + p.t_escape_s,
         };
         self.active = Some(run);
@@ -140,41 +150,39 @@ mod tests {
         let p = Params::default();
         let wall = [obj(0.0, 0.03)];
         let mut e = Escape::default();
-        assert!(e
-            .update(0.0, 0.0, 0.0, 0.05, true, &wall, deg(1.0), &p)
-            .is_none());
-        assert!(e
-            .update(1.4, 0.0, 0.0, 0.05, true, &wall, deg(1.0), &p)
-            .is_none());
-        let run = e
-            .update(1.5, 0.0, 0.0, 0.05, true, &wall, deg(1.0), &p)
-            .unwrap();
+        // Jittering +-0.02 m/s in front of a wall gets nowhere: trapped after T_trap.
+        let mut run = None;
+        for k in 0..=75 {
+            let v = if k % 2 == 0 { 0.02 } else { -0.02 };
+            run = e.update(k as f64 * 0.02, 0.0, v, true, &wall, deg(1.0), &p);
+            if k < 75 {
+                assert!(run.is_none(), "not before T_trap (k = {k})");
+            }
+        }
+        let run = run.expect("trapped after 1.5 s");
         assert!((run.heading_rad - deg(61.0)).abs() < 1e-9);
-        assert_eq!(run.speed_mps, 0.05);
-        assert_eq!(run.until_s, 11.5);
+        assert_eq!(run.speed_mps, 0.07);
+        assert!((run.until_s - 11.5).abs() < 1e-9);
         // It holds until T_escape has passed.
-        assert_eq!(
-            e.update(5.0, 1.0, 0.07, 0.07, true, &[], deg(1.0), &p),
-            Some(run)
-        );
-        assert_eq!(
-            e.update(11.5, 1.0, 0.07, 0.07, true, &[], deg(1.0), &p),
-            None
-        );
+        assert_eq!(e.update(5.0, 1.0, 0.07, true, &[], deg(1.0), &p), Some(run));
+        assert_eq!(e.update(11.5, 1.0, 0.07, true, &[], deg(1.0), &p), None);
     }
 
     #[test]
-    fn not_trapped_at_the_fp_or_in_the_open() {
+    fn not_trapped_at_the_fp_or_in_the_open_or_moving() {
         let p = Params::default();
         let wall = [obj(0.0, 0.03)];
         let mut e = Escape::default();
         for k in 0..200 {
             let t = k as f64 * 0.02;
+            assert!(e.update(t, 0.0, 0.0, false, &wall, deg(1.0), &p).is_none());
+            assert!(e.update(t, 0.0, 0.0, true, &[], deg(1.0), &p).is_none());
+        }
+        // Moving on beside a wall is not trapped.
+        let mut e = Escape::default();
+        for k in 0..200 {
             assert!(e
-                .update(t, 0.0, 0.0, 0.0, false, &wall, deg(1.0), &p)
-                .is_none());
-            assert!(e
-                .update(t, 0.0, 0.0, 0.05, true, &[], deg(1.0), &p)
+                .update(k as f64 * 0.02, 0.0, 0.03, true, &wall, deg(1.0), &p)
                 .is_none());
         }
     }
