@@ -279,6 +279,7 @@ impl Metrics {
         // true poses define, the formation heading being the FL's true heading.
         let heading = fl.map(|f| robots[f].yaw_rad);
         let mut all_in_place = true;
+        let mut start_shape_full = true;
         let mut step_sum = 0.0;
         let mut step_max: f64 = 0.0;
         let mut step_n = 0;
@@ -318,7 +319,7 @@ impl Metrics {
             self.max_fp_deviation_m = Some(self.max_fp_deviation_m.map_or(dev, |m| m.max(dev)));
             all_in_place &= dev <= IN_PLACE_M;
             let full_start_shape = s.shape == self.start_shape.code() && s.scale >= 0.999;
-            all_in_place &= full_start_shape;
+            start_shape_full &= full_start_shape;
         }
         self.lost_now = active.iter().filter(|&&i| self.lost[i]).count();
         self.unassigned_now = active
@@ -343,10 +344,13 @@ impl Metrics {
         if step.is_multiple_of(TRACE_EVERY) && step_n > 0 {
             self.series.push((t_s, self.mean_now_m, step_max));
         }
+        // In place: every follower within 0.05 m of its FP; regenerated: that, in the starting
+        // shape at full scale.
         let in_place = all_assigned && all_in_place;
+        let regenerated = in_place && start_shape_full;
 
         if let Some(seen) = self.last_obstacle_seen_s {
-            if in_place && t_s > seen && self.regeneration_time_s.is_none() {
+            if regenerated && t_s > seen && self.regeneration_time_s.is_none() {
                 self.regeneration_time_s = Some(t_s - seen);
             }
             if seen == t_s {
@@ -359,7 +363,11 @@ impl Metrics {
                 self.arrived_s = Some(t_s);
             }
         }
-        if self.arrived_s.is_some() && in_place {
+        // Clear of obstacles the formation has settled once it has its starting shape back;
+        // among obstacles (it cannot), once every follower is in place.
+        let clear = self.last_obstacle_seen_s != Some(t_s);
+        let settled_now = if clear { regenerated } else { in_place };
+        if self.arrived_s.is_some() && settled_now {
             let since = *self.settled_since_s.get_or_insert(t_s);
             if t_s - since >= SETTLE_S - 1e-9 {
                 self.settled = true;
