@@ -116,11 +116,7 @@ mod tests {
     use shared_types::units::deg;
 
     fn obj(bearing_deg: f64, d_m: f64) -> Object {
-        Object {
-            bearing_rad: deg(bearing_deg),
-            distance_m: d_m,
-            is_robot: false,
-        }
+        Object::obstacle_at(bearing_deg, d_m)
     }
 
     #[test]

@@ -170,6 +170,17 @@ pub struct Object {
     pub is_robot: bool,
 }
 
+impl Object {
+    /// An obstacle (not a robot) at `bearing_deg` degrees, `distance_m` from the surface.
+    pub fn obstacle_at(bearing_deg: f64, distance_m: f64) -> Self {
+        Object {
+            bearing_rad: bearing_deg.to_radians(),
+            distance_m,
+            is_robot: false,
+        }
+    }
+}
+
 /// Neighbouring beams whose ranges differ by more than this belong to different objects, m.
 const OBJECT_GAP_M: f64 = 0.05;
 /// A return this close to a robot's disc is that robot, m (marker and range noise).

@@ -39,14 +39,9 @@ pub fn wall_speed(v_mps: f64, p: &Params) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use shared_types::units::deg;
 
     fn wall(bearing_deg: f64, d_m: f64) -> Object {
-        Object {
-            bearing_rad: deg(bearing_deg),
-            distance_m: d_m,
-            is_robot: false,
-        }
+        Object::obstacle_at(bearing_deg, d_m)
     }
 
     #[test]
