@@ -169,7 +169,7 @@ impl Agent {
             scale: self.formation.scale,
             ..Status::default()
         };
-        let (v, w) = self.control(inp.t_s, &seen, &objs, &mut status);
+        let (v, w) = self.control(inp.t_s, &inp.scan, &seen, &objs, &mut status);
         let (v, w) = self.cfg.limit(v, w);
         self.last_cmd = (v, w);
         status.v_mps = v;
@@ -358,6 +358,7 @@ impl Agent {
     fn control(
         &mut self,
         t_s: f64,
+        scan: &ScanView,
         seen: &[Sighting],
         objs: &[Object],
         status: &mut Status,
@@ -383,14 +384,23 @@ impl Agent {
             cmd.0 = wall_speed(v, p);
         }
         let resolution = self.cfg.beam_resolution_rad;
+        let path_open = |b: f64| path_clear(scan, b, self.cfg.radius_m);
         if let Some(run) = self
             .escape
-            .update(t_s, own.yaw, cmd.0, away, objs, resolution, p)
+            .update(t_s, own.yaw, cmd.0, away, objs, &path_open, resolution, p)
         {
             status.mode = MODE_ESCAPING;
             let (ve, we) = escape_cmd(&run, own.yaw, p.k_omega);
-            // Still never into something within R_stop.
-            cmd = (slow_down(ve, objs, p), we);
+            // Escaping still slows for what is ahead and turns away from what is near: the
+            // escape heading only has every obstacle beyond theta_side, and a robot leaving a
+            // wall at 61 deg from it would otherwise slide along it into the next corner.
+            // While it turns in place towards the heading, the turn away would only hold it.
+            let w_avoid = if ve > 0.0 {
+                turn_away(objs, p).unwrap_or(0.0)
+            } else {
+                0.0
+            };
+            cmd = (slow_down(ve, objs, p), we + w_avoid);
         }
         cmd
     }
@@ -480,6 +490,27 @@ fn avc_pass_through(w_avc: f64, v: f64, objs: &[Object], p: &Params) -> f64 {
     } else {
         w_avc
     }
+}
+
+/// How far an escape path must be clear, m.
+const ESCAPE_PATH_M: f64 = 0.3;
+
+/// Whether the scan shows the way along body-frame bearing `b` clear for ESCAPE_PATH_M: every
+/// beam within the robot's width of it (at that distance) reaches beyond.
+fn path_clear(scan: &ScanView, b: f64, radius_m: f64) -> bool {
+    let half = (radius_m / ESCAPE_PATH_M).atan();
+    let n = scan.ranges_m.len();
+    if n == 0 || !(scan.angle_increment_rad > 0.0) {
+        return true;
+    }
+    let k = (half / scan.angle_increment_rad).ceil() as i64;
+    let Some(c) = scan.beam_at(b) else {
+        return true;
+    };
+    (-k..=k).all(|d| {
+        let r = scan.ranges_m[(c as i64 + d).rem_euclid(n as i64) as usize] as f64;
+        !(r.is_finite() && r < radius_m + ESCAPE_PATH_M)
+    })
 }
 
 /// What the newest flags of every robot say about obstacles.

@@ -33,21 +33,35 @@ pub struct EscapeRun {
 }
 
 /// The first open heading from the centre of the front arc outwards: a body-frame bearing at
-/// which every object within R_avoid is more than theta_side away; `None` if there is none.
-pub fn escape_bearing(objects: &[Object], resolution_rad: f64, p: &Params) -> Option<f64> {
+/// which every obstacle within R_avoid is more than 90 deg away, or failing that more than
+/// theta_side (the paper's criterion) and along which
+/// `path_open` says the way is clear (the paper's "an angle that offers an open path": in a
+/// pocket, the wall at its end may lie just beyond R_avoid); `None` if there is none.
+pub fn escape_bearing(
+    objects: &[Object],
+    path_open: &dyn Fn(f64) -> bool,
+    resolution_rad: f64,
+    p: &Params,
+) -> Option<f64> {
     let near: Vec<&Object> = objects
         .iter()
-        .filter(|o| o.distance_m <= p.r_avoid_m)
+        .filter(|o| !o.is_robot && o.distance_m <= p.r_avoid_m)
         .collect();
-    let open = |b: f64| {
-        near.iter()
-            .all(|o| wrap_angle(o.bearing_rad - b).abs() > p.theta_side_rad)
-    };
     let steps = (core::f64::consts::PI / resolution_rad.max(1e-3)).ceil() as usize;
-    (0..=steps)
-        .flat_map(|k| [k as f64 * resolution_rad, -(k as f64) * resolution_rad])
-        .find(|&b| open(b))
-        .map(wrap_angle)
+    let search = |beyond: f64| {
+        let open = |b: f64| {
+            near.iter()
+                .all(|o| wrap_angle(o.bearing_rad - b).abs() > beyond)
+                && path_open(b)
+        };
+        (0..=steps)
+            .flat_map(|k| [k as f64 * resolution_rad, -(k as f64) * resolution_rad])
+            .find(|&b| open(b))
+            .map(wrap_angle)
+    };
+    // First a heading that leads away from every near obstacle (beyond 90 deg); a robot pressed
+    // against a wall that left it at just over theta_side would still close on it.
+    search(p.theta_side_rad.max(core::f64::consts::FRAC_PI_2)).or_else(|| search(p.theta_side_rad))
 }
 
 impl Escape {
@@ -62,6 +76,7 @@ impl Escape {
         v_final_mps: f64,
         away: bool,
         objects: &[Object],
+        path_open: &dyn Fn(f64) -> bool,
         resolution_rad: f64,
         p: &Params,
     ) -> Option<EscapeRun> {
@@ -92,7 +107,7 @@ impl Escape {
         if span < p.t_trap_s - 1e-9 || mean.abs() >= p.v_trap_mps {
             return None;
         }
-        let bearing = escape_bearing(objects, resolution_rad, p)?;
+        let bearing = escape_bearing(objects, path_open, resolution_rad, p)?;
         let run = EscapeRun {
             heading_rad: wrap_angle(yaw_rad + bearing),
             speed_mps: p.v_lock_mps,
@@ -107,13 +122,21 @@ impl Escape {
 /// to face it, (m/s, rad/s).
 pub fn escape_cmd(run: &EscapeRun, yaw_rad: f64, k_omega: f64) -> (f64, f64) {
     let err = wrap_angle(run.heading_rad - yaw_rad);
-    (run.speed_mps * err.cos().max(0.0), k_omega * err)
+    // Turn in place until within 30 deg of it, then drive, more and more as it lines up.
+    let v = if err.abs() < core::f64::consts::FRAC_PI_6 {
+        run.speed_mps * err.cos()
+    } else {
+        0.0
+    };
+    (v, k_omega * err)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
     use shared_types::units::deg;
+
+    const ANY: fn(f64) -> bool = |_| true;
 
     fn obj(bearing_deg: f64, d_m: f64) -> Object {
         Object::obstacle_at(bearing_deg, d_m)
@@ -124,13 +147,24 @@ mod tests {
         let p = Params::default();
         let res = deg(1.0);
         // Nothing near: straight ahead.
-        assert_eq!(escape_bearing(&[], res, &p), Some(0.0));
-        // A wall dead ahead: the first bearing more than 60 deg from it, left first: 61 deg.
-        let b = escape_bearing(&[obj(0.0, 0.05)], res, &p).unwrap();
-        assert!((b - deg(61.0)).abs() < 1e-9, "{}", b.to_degrees());
-        // Walls ahead and to the left (a corner): right, beyond 60 deg from the wall ahead.
-        let b = escape_bearing(&[obj(0.0, 0.05), obj(80.0, 0.05)], res, &p).unwrap();
-        assert!((b - deg(-61.0)).abs() < 1e-9, "{}", b.to_degrees());
+        assert_eq!(escape_bearing(&[], &ANY, res, &p), Some(0.0));
+        // A wall dead ahead: the first bearing leading away from it, left first: 91 deg.
+        let b = escape_bearing(&[obj(0.0, 0.05)], &ANY, res, &p).unwrap();
+        assert!((b - deg(91.0)).abs() < 1e-9, "{}", b.to_degrees());
+        // Walls ahead and to the left (a corner): right, away from the wall ahead.
+        let b = escape_bearing(&[obj(0.0, 0.05), obj(80.0, 0.05)], &ANY, res, &p).unwrap();
+        assert!((b - deg(-91.0)).abs() < 1e-9, "{}", b.to_degrees());
+        // Walls ahead, left and right but open behind-left: nothing is 90 deg from all three
+        // within reach of the path, so the paper's theta_side decides: 61 deg past the right.
+        let three = [obj(0.0, 0.05), obj(95.0, 0.05), obj(-95.0, 0.05)];
+        let b = escape_bearing(&three, &ANY, res, &p).unwrap();
+        assert!(b.abs() > deg(155.0), "{}", b.to_degrees());
+        // A pocket whose end wall is beyond R_avoid: ahead is no open path, so out backwards
+        // (the first bearing past 60 deg from both side walls and with a clear path).
+        let sides = [obj(90.0, 0.07), obj(-90.0, 0.07)];
+        let behind = |b: f64| b.abs() > deg(150.0);
+        let b = escape_bearing(&sides, &behind, res, &p).unwrap();
+        assert!((b.abs() - deg(151.0)).abs() < 1e-9, "{}", b.to_degrees());
         // Boxed in on four sides: no way out.
         let boxed = [
             obj(0.0, 0.05),
@@ -138,7 +172,7 @@ mod tests {
             obj(180.0, 0.05),
             obj(-90.0, 0.05),
         ];
-        assert_eq!(escape_bearing(&boxed, res, &p), None);
+        assert_eq!(escape_bearing(&boxed, &ANY, res, &p), None);
     }
 
     #[test]
@@ -150,18 +184,24 @@ mod tests {
         let mut run = None;
         for k in 0..=75 {
             let v = if k % 2 == 0 { 0.02 } else { -0.02 };
-            run = e.update(k as f64 * 0.02, 0.0, v, true, &wall, deg(1.0), &p);
+            run = e.update(k as f64 * 0.02, 0.0, v, true, &wall, &ANY, deg(1.0), &p);
             if k < 75 {
                 assert!(run.is_none(), "not before T_trap (k = {k})");
             }
         }
         let run = run.expect("trapped after 1.5 s");
-        assert!((run.heading_rad - deg(61.0)).abs() < 1e-9);
+        assert!((run.heading_rad - deg(91.0)).abs() < 1e-9);
         assert_eq!(run.speed_mps, 0.07);
         assert!((run.until_s - 11.5).abs() < 1e-9);
         // It holds until T_escape has passed.
-        assert_eq!(e.update(5.0, 1.0, 0.07, true, &[], deg(1.0), &p), Some(run));
-        assert_eq!(e.update(11.5, 1.0, 0.07, true, &[], deg(1.0), &p), None);
+        assert_eq!(
+            e.update(5.0, 1.0, 0.07, true, &[], &ANY, deg(1.0), &p),
+            Some(run)
+        );
+        assert_eq!(
+            e.update(11.5, 1.0, 0.07, true, &[], &ANY, deg(1.0), &p),
+            None
+        );
     }
 
     #[test]
@@ -171,14 +211,18 @@ mod tests {
         let mut e = Escape::default();
         for k in 0..200 {
             let t = k as f64 * 0.02;
-            assert!(e.update(t, 0.0, 0.0, false, &wall, deg(1.0), &p).is_none());
-            assert!(e.update(t, 0.0, 0.0, true, &[], deg(1.0), &p).is_none());
+            assert!(e
+                .update(t, 0.0, 0.0, false, &wall, &ANY, deg(1.0), &p)
+                .is_none());
+            assert!(e
+                .update(t, 0.0, 0.0, true, &[], &ANY, deg(1.0), &p)
+                .is_none());
         }
         // Moving on beside a wall is not trapped.
         let mut e = Escape::default();
         for k in 0..200 {
             assert!(e
-                .update(k as f64 * 0.02, 0.0, 0.03, true, &wall, deg(1.0), &p)
+                .update(k as f64 * 0.02, 0.0, 0.03, true, &wall, &ANY, deg(1.0), &p)
                 .is_none());
         }
     }

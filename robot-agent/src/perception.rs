@@ -187,9 +187,10 @@ const OBJECT_GAP_M: f64 = 0.05;
 const ROBOT_SLACK_M: f64 = 0.03;
 
 /// The objects in `scan` within `range_m` of the robot's centre: runs of neighbouring beams
-/// with finite returns, each represented by its nearest point, in order of bearing. Returns
-/// that lie on a robot in `seen` make that object a robot. NaN and infinite ranges are no
-/// return.
+/// with finite returns, split further at every prominent corner that points away from the
+/// robot (an inside corner, a pocket), each piece represented by its nearest point, in order
+/// of bearing. So a flat wall is one object, a U-shaped pocket three. Returns that lie on a
+/// robot in `seen` make that object a robot. NaN and infinite ranges are no return.
 pub fn objects(scan: &ScanView, seen: &[Sighting], radius_m: f64, range_m: f64) -> Vec<Object> {
     let n = scan.ranges_m.len();
     let hit = |i: usize| {
@@ -199,29 +200,54 @@ pub fn objects(scan: &ScanView, seen: &[Sighting], radius_m: f64, range_m: f64) 
     let mut out = Vec::new();
     // Start at a beam with no return (or a jump) so that no run is split by the wrap-around.
     let start = (0..n).find(|&i| hit(i).is_none()).unwrap_or(0);
-    let mut run: Option<(usize, f64)> = None; // nearest beam of the current run and its range
+    let mut run: Vec<(usize, f64)> = Vec::new();
     let mut prev: Option<f64> = None;
     for k in 0..=n {
-        let i = (start + k) % n.max(1);
+        let i = if n == 0 { 0 } else { (start + k) % n };
         let r = if k < n { hit(i) } else { None };
         let continues = matches!((r, prev), (Some(a), Some(b)) if (a - b).abs() <= OBJECT_GAP_M);
-        if !continues {
-            if let Some((b, rb)) = run.take() {
-                out.push(make_object(scan, b, rb, seen, radius_m));
-            }
+        if !continues && !run.is_empty() {
+            out.extend(
+                facets(&run)
+                    .into_iter()
+                    .map(|(b, rb)| make_object(scan, b, rb, seen, radius_m)),
+            );
+            run.clear();
         }
         if let Some(r) = r {
-            run = match run {
-                Some((b, rb)) if rb <= r => Some((b, rb)),
-                _ => Some((i, r)),
-            };
+            run.push((i, r));
         }
         prev = r;
-        if n == 0 {
-            break;
-        }
     }
     out.sort_by(|a, b| a.bearing_rad.total_cmp(&b.bearing_rad));
+    out
+}
+
+/// A corner whose range stands out by this much from the walls on both sides splits them, m.
+const CORNER_PROMINENCE_M: f64 = 0.02;
+
+/// The nearest beam of each facet of a run: the run's ranges fall to a facet's nearest point
+/// and rise to the corner where the next facet begins. Hysteresis of
+/// [`CORNER_PROMINENCE_M`] keeps range noise from splitting a flat wall.
+fn facets(run: &[(usize, f64)]) -> Vec<(usize, f64)> {
+    let mut out = Vec::new();
+    let mut low = run[0];
+    let mut high: Option<(usize, f64)> = None; // the top since `low`, once clearly rising
+    for &p in &run[1..] {
+        match high {
+            None if p.1 < low.1 => low = p,
+            None if p.1 > low.1 + CORNER_PROMINENCE_M => high = Some(p),
+            None => {}
+            Some(h) if p.1 > h.1 => high = Some(p),
+            Some(h) if p.1 < h.1 - CORNER_PROMINENCE_M => {
+                out.push(low);
+                low = p;
+                high = None;
+            }
+            Some(_) => {}
+        }
+    }
+    out.push(low);
     out
 }
 
@@ -295,6 +321,57 @@ mod object_tests {
         }];
         let o = objects(&view(&r), &seen, 0.06, 1.0);
         assert!(o[0].is_robot);
+    }
+
+    #[test]
+    fn a_pocket_is_one_object_per_wall() {
+        // Seen from inside a U pocket open behind the robot: the back wall 0.3 m ahead, the
+        // side walls 0.15 m to the left and right. Each is an object at its nearest point.
+        let mut r = [f32::INFINITY; 360];
+        for (i, x) in r.iter_mut().enumerate() {
+            let a = -PI + i as f64 * TAU / 360.0;
+            let (c, s) = (a.cos(), a.sin());
+            let mut best = f64::INFINITY;
+            if c > 1e-9 {
+                let t = 0.3 / c;
+                if (t * s).abs() <= 0.15 {
+                    best = best.min(t);
+                }
+            }
+            if s.abs() > 1e-9 {
+                let t = 0.15 / s.abs();
+                if t * c <= 0.3 && t * c >= -0.4 {
+                    best = best.min(t);
+                }
+            }
+            if best <= 1.0 {
+                *x = best as f32;
+            }
+        }
+        let o = objects(&view(&r), &[], 0.06, 1.0);
+        let bearings: Vec<i64> = o
+            .iter()
+            .map(|o| o.bearing_rad.to_degrees().round() as i64)
+            .collect();
+        assert_eq!(bearings, vec![-90, 0, 90], "{o:?}");
+        assert!((o[1].distance_m - 0.24).abs() < 1e-6);
+        assert!((o[0].distance_m - 0.09).abs() < 1e-6);
+    }
+
+    #[test]
+    fn a_flat_wall_with_noise_is_one_object() {
+        let mut r = [f32::INFINITY; 360];
+        let mut k = 1u32;
+        for (i, x) in r.iter_mut().enumerate() {
+            let a = -PI + i as f64 * TAU / 360.0;
+            if a.cos() > 0.5 {
+                // +-2 mm of pseudo-noise
+                k = k.wrapping_mul(1_103_515_245).wrapping_add(12_345);
+                let noise = ((k >> 16) % 5) as f64 * 0.001 - 0.002;
+                *x = (0.3 / a.cos() + noise) as f32;
+            }
+        }
+        assert_eq!(objects(&view(&r), &[], 0.06, 1.0).len(), 1);
     }
 
     #[test]

@@ -42,3 +42,30 @@ fn pillars_to_pass_between() {
 fn funnel_at_an_angle_with_uneven_walls() {
     course("scenarios/funnel-angled.toml", "4");
 }
+
+#[test]
+fn trapped_follower_escapes_and_rejoins() {
+    let (r, id, out) = run_report("scenarios/trap.toml", "trap", &["--trace"]);
+    assert_eq!(r["completed"], true, "{r:#}");
+    assert_eq!(r["collisions"], 0, "{r:#}");
+    let escapes: Vec<&serde_json::Value> = r["events"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|e| e["kind"] == "escape")
+        .collect();
+    assert!(
+        escapes.iter().any(|e| e["robot"] == 2),
+        "robot 2 never escaped: {r:#}"
+    );
+    // Rejoined: at the end robot 2 is back within 0.05 m of its FP (as its agent measures it).
+    let trace = std::fs::read_to_string(out.join("trace.csv")).unwrap();
+    let last = trace
+        .lines()
+        .rev()
+        .find(|l| l.split(',').nth(1) == Some("2"))
+        .unwrap();
+    let d_error: f64 = last.split(',').nth(13).unwrap().parse().unwrap();
+    assert!(d_error < 0.05, "robot 2 ends {d_error} m from its FP");
+    assert!(swarm_tests::leftovers(&id).is_empty());
+}
