@@ -498,17 +498,15 @@ const ESCAPE_PATH_M: f64 = 0.3;
 /// Whether the scan shows the way along body-frame bearing `b` clear for ESCAPE_PATH_M: every
 /// beam within the robot's width of it (at that distance) reaches beyond.
 fn path_clear(scan: &ScanView, b: f64, radius_m: f64) -> bool {
-    let half = (radius_m / ESCAPE_PATH_M).atan();
-    let n = scan.ranges_m.len();
-    if n == 0 || !(scan.angle_increment_rad > 0.0) {
-        return true;
-    }
-    let k = (half / scan.angle_increment_rad).ceil() as i64;
+    // An unusable scan (no beams, no valid increment) says nothing against any path.
     let Some(c) = scan.beam_at(b) else {
         return true;
     };
+    let n = scan.ranges_m.len() as i64;
+    let half = (radius_m / ESCAPE_PATH_M).atan();
+    let k = ((half / scan.angle_increment_rad).ceil() as i64).min(n / 2);
     (-k..=k).all(|d| {
-        let r = scan.ranges_m[(c as i64 + d).rem_euclid(n as i64) as usize] as f64;
+        let r = scan.ranges_m[(c as i64 + d).rem_euclid(n) as usize] as f64;
         !(r.is_finite() && r < radius_m + ESCAPE_PATH_M)
     })
 }
