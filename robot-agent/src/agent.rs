@@ -24,10 +24,10 @@ use crate::wall_follow::{should_follow, wall_speed};
 use glam::DVec2;
 use shared_types::geometry::{wrap_angle, Pose};
 use shared_types::msg::agent_to_agent::{
-    BidEntry, Bids, Flags, FLAG_LEADER, FLAG_OBSTACLE_IN_AVOID, FLAG_OBSTACLE_IN_SCAN,
+    BidEntry, Bids, Flags, FLAG_LEADER, FLAG_OBSTACLE_IN_AVOID, FLAG_OBSTACLE_IN_SCAN, FLAG_REBUILD,
 };
 use shared_types::msg::agent_to_launcher::{
-    Status, MODE_AVOIDING, MODE_ESCAPING, MODE_NORMAL, MODE_UNASSIGNED, MODE_WALL_FOLLOWING,
+    Status, MODE_AVOIDING, MODE_ESCAPING, MODE_NORMAL, MODE_UNASSIGNED, MODE_WALL_FOLLOWING, NONE,
 };
 use shared_types::params::Params;
 use shared_types::shape::ShapeKind;
@@ -86,7 +86,12 @@ pub struct Agent {
     /// Each robot's last marker and its step; this step's markers with short gaps filled.
     last_seen: Vec<Option<(Pose, u64)>>,
     markers: Vec<Option<Pose>>,
+    /// The newest step at which each robot's flags were heard.
+    heard_at: Vec<u64>,
 }
+
+/// An LL whose flags have not been heard for this many steps has failed (0.5 s at 50 Hz).
+const HEARTBEAT_LOSS_STEPS: u64 = 25;
 
 /// A marker missing for up to this many steps is taken to be where it was last seen.
 const MARKER_HOLD_STEPS: u64 = 5;
@@ -115,6 +120,7 @@ impl Agent {
             last_fp: None,
             last_seen: vec![],
             markers: vec![],
+            heard_at: vec![],
         }
     }
 
@@ -131,7 +137,14 @@ impl Agent {
         let me = self.cfg.robot;
         self.update_own_pose(inp.markers.get(me).copied().flatten());
         self.hear_leader(inp.flags);
-        let heard = hear_obstacles(inp.flags);
+        let heard = hear(inp.flags, self.formation.epoch);
+        for f in inp.flags {
+            let r = f.robot as usize;
+            if r >= self.heard_at.len() {
+                self.heard_at.resize(r + 1, 0);
+            }
+            self.heard_at[r] = self.heard_at[r].max(f.step);
+        }
         let decode = |epoch: u32, step: u64| decode_bids(inp.bids, epoch, step);
         let changes = self.formation.step(
             inp.step,
@@ -189,6 +202,12 @@ impl Agent {
             }
         }
         status.sees_obstacle = (flags.bits & FLAG_OBSTACLE_IN_SCAN != 0) as u8;
+        status.rebuilds = self.formation.rebuilds.min(255) as u8;
+        status.rebuild_from_fp = self.formation.last_rebuild_fp.map_or(NONE, |f| f as u16);
+        if let Some(fp) = self.failed_member_fp(inp.step) {
+            flags.bits |= FLAG_REBUILD;
+            flags.rebuild_from_fp = fp as u32;
+        }
         if self.is_leader() {
             if let Some(own) = self.own {
                 flags.bits |= FLAG_LEADER;
@@ -208,6 +227,18 @@ impl Agent {
 
     fn is_leader(&self) -> bool {
         self.formation.current.leader() == Some(self.cfg.robot)
+    }
+
+    /// The FP of a formation member that has gone silent (no flags, its heartbeat, for
+    /// [`HEARTBEAT_LOSS_STEPS`]): the rebuild to ask for. Every agent hears every heartbeat,
+    /// so a failed robot with no followers (at the last FP) is noticed too.
+    fn failed_member_fp(&self, step: u64) -> Option<usize> {
+        let a = &self.formation.current;
+        let silent = |r: usize| {
+            r != self.cfg.robot
+                && self.heard_at.get(r).copied().unwrap_or(0) + HEARTBEAT_LOSS_STEPS < step
+        };
+        a.robot_of_fp.iter().position(|r| r.is_some_and(silent))
     }
 
     /// The markers of this step, with a robot whose marker the camera missed for a step or two
@@ -511,8 +542,8 @@ fn path_clear(scan: &ScanView, b: f64, radius_m: f64) -> bool {
     })
 }
 
-/// What the newest flags of every robot say about obstacles.
-fn hear_obstacles(flags: &[Flags]) -> Heard {
+/// What the newest flags of every robot say: obstacles, and rebuild requests of this epoch.
+fn hear(flags: &[Flags], epoch: u32) -> Heard {
     let mut newest: Vec<&Flags> = Vec::new();
     for f in flags {
         match newest.iter_mut().find(|n| n.robot == f.robot) {
@@ -524,6 +555,11 @@ fn hear_obstacles(flags: &[Flags]) -> Heard {
     Heard {
         obstacle_in_scan: newest.iter().any(|f| f.bits & FLAG_OBSTACLE_IN_SCAN != 0),
         obstacle_in_avoid: newest.iter().any(|f| f.bits & FLAG_OBSTACLE_IN_AVOID != 0),
+        rebuild: newest
+            .iter()
+            .filter(|f| f.bits & FLAG_REBUILD != 0 && f.epoch == epoch)
+            .map(|f| (f.rebuild_from_fp as usize, f.epoch))
+            .min(),
     }
 }
 

@@ -99,6 +99,39 @@ impl Assignment {
         a
     }
 
+    /// The assignment to rebuild after the robots `gone` failed (Section IV): the last shape
+    /// for the robots left, FPs before `from_fp` kept as they are, the rest open for bids
+    /// again; from FP 0 (the FL failed) a new leader election first.
+    pub fn rebuilt(&self, from_fp: usize, gone: &[usize]) -> Self {
+        let left = self
+            .robot_of_fp
+            .iter()
+            .flatten()
+            .filter(|r| !gone.contains(r))
+            .count();
+        let keep = |fp: usize| {
+            self.robot_of_fp
+                .get(fp)
+                .copied()
+                .flatten()
+                .filter(|r| !gone.contains(r))
+        };
+        match (from_fp, keep(0)) {
+            (1.., Some(fl)) => {
+                let mut a = Self::with_leader(self.kind, self.spacing_m, left, fl);
+                for fp in 1..from_fp.min(left) {
+                    a.robot_of_fp[fp] = keep(fp);
+                    a.cost_of_fp[fp] = self.cost_of_fp[fp];
+                }
+                if a.robot_of_fp.iter().all(Option::is_some) {
+                    a.phase = Phase::Done;
+                }
+                a
+            }
+            _ => Self::new(self.kind, self.spacing_m),
+        }
+    }
+
     /// Total d_error of the assignment, m: the paper's measure for choosing a shape.
     pub fn total_cost_m(&self) -> f64 {
         self.cost_of_fp.iter().sum()
@@ -323,6 +356,27 @@ mod tests {
         let open = a.open_fps();
         assert_eq!(open[0], 3);
         assert!(!open.contains(&5) || a.shape.fps[5].lls.iter().all(|&l| l < 3));
+    }
+
+    #[test]
+    fn rebuilding_keeps_the_fps_before_the_failed_one() {
+        // Five robots, robot r at FP r; robot 2 fails: FPs 0 and 1 stay, 2 and 3 are open.
+        let mut a = elected(5, 0);
+        a.robot_of_fp = (0..5).map(Some).collect();
+        a.cost_of_fp = vec![0.0, 0.1, 0.2, 0.3, 0.4];
+        a.phase = Phase::Done;
+        let r = a.rebuilt(2, &[2]);
+        assert_eq!(r.shape.len(), 4);
+        assert_eq!(r.robot_of_fp, vec![Some(0), Some(1), None, None]);
+        assert_eq!(r.phase, Phase::Assigning);
+        assert_eq!(r.open_fps()[0], 2);
+        // The FL fails: a new election among those left.
+        let r = a.rebuilt(0, &[0]);
+        assert_eq!(r.phase, Phase::ElectLeader);
+        // The last FP's robot fails: nothing to reassign.
+        let r = a.rebuilt(4, &[4]);
+        assert_eq!(r.phase, Phase::Done);
+        assert_eq!(r.robot_of_fp, vec![Some(0), Some(1), Some(2), Some(3)]);
     }
 
     #[test]

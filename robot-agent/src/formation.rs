@@ -20,6 +20,8 @@ pub struct Heard {
     pub obstacle_in_scan: bool,
     /// Some robot sees an obstacle within R_avoid (consider morphing).
     pub obstacle_in_avoid: bool,
+    /// Some robot asks for a rebuild from this FP (the robot there failed), in this epoch.
+    pub rebuild: Option<(usize, u32)>,
 }
 
 /// Something that happened to the formation in a step.
@@ -29,6 +31,8 @@ pub enum Change {
     Assigned,
     /// The formation took another shape.
     Morphed { from: ShapeKind, to: ShapeKind },
+    /// The robot at `from_fp` failed; the formation is rebuilt from that FP on.
+    Rebuilt { from_fp: usize, failed: usize },
 }
 
 /// Reruns of the assignment for several shapes, to choose one.
@@ -68,6 +72,11 @@ pub struct Formation {
     /// Robots the leader election waits for, and the rounds it has waited.
     expected_robots: usize,
     election_rounds: u32,
+    /// Robots known to have failed (they stay in the world as obstacles).
+    pub failed: Vec<usize>,
+    /// Rebuilds so far, and the FP the last one started from.
+    pub rebuilds: u32,
+    pub last_rebuild_fp: Option<usize>,
 }
 
 impl Formation {
@@ -91,6 +100,9 @@ impl Formation {
             round_lag: round_lag.max(1),
             expected_robots: 0,
             election_rounds: 0,
+            failed: vec![],
+            rebuilds: 0,
+            last_rebuild_fp: None,
         }
     }
 
@@ -128,6 +140,14 @@ impl Formation {
         p: &Params,
     ) -> Vec<Change> {
         let mut changes = vec![];
+        // A request from an earlier epoch is about an assignment no longer in use.
+        let request = heard
+            .rebuild
+            .filter(|&(_, e)| e == self.epoch)
+            .map(|(fp, _)| fp);
+        if let Some(change) = request.and_then(|fp| self.rebuild(fp)) {
+            changes.push(change);
+        }
         self.scale = next_scale(self.scale, heard.obstacle_in_scan, p, dt_s, self.min_scale);
 
         if let Some(sent) = self.round_step.filter(|&s| step >= s + self.round_lag) {
@@ -168,6 +188,29 @@ impl Formation {
             self.round_step = Some(step);
         }
         changes
+    }
+
+    /// Section IV: the robot at `fp` failed; rebuild the last shape for the robots left from
+    /// that FP on (from the election if it was the FL). Every agent does it at the same step,
+    /// on the same request.
+    fn rebuild(&mut self, fp: usize) -> Option<Change> {
+        let gone = self.current.robot_of_fp.get(fp).copied().flatten()?;
+        if self.failed.contains(&gone) {
+            return None;
+        }
+        self.failed.push(gone);
+        self.current = self.current.rebuilt(fp, &self.failed);
+        self.expected_robots = self.expected_robots.saturating_sub(1);
+        self.election_rounds = 0;
+        self.evaluation = None;
+        self.round_step = None;
+        self.epoch += 1;
+        self.rebuilds += 1;
+        self.last_rebuild_fp = Some(fp);
+        Some(Change::Rebuilt {
+            from_fp: fp,
+            failed: gone,
+        })
     }
 
     fn election_complete(&self, bids: &[Bid]) -> bool {
@@ -264,6 +307,7 @@ mod tests {
         let heard = Heard {
             obstacle_in_scan: true,
             obstacle_in_avoid: true,
+            ..Heard::default()
         };
         f.step(10, 0.2, 0.02, heard, &no_bids, &P());
         assert!(f.evaluating());
@@ -279,6 +323,7 @@ mod tests {
         let heard = Heard {
             obstacle_in_scan: true,
             obstacle_in_avoid: true,
+            ..Heard::default()
         };
         f.step(10, 0.2, 0.02, heard, &no_bids, &P());
         // Line: 0.02 + 0.03; equilateral 0.2 + 0.3; right 0.2 + 0.2, for FP1 then FP2.
@@ -389,6 +434,7 @@ mod tests {
                 Heard {
                     obstacle_in_scan: true,
                     obstacle_in_avoid: false,
+                    ..Heard::default()
                 },
                 &no_bids,
                 &P(),
@@ -407,6 +453,7 @@ mod tests {
         let heard = Heard {
             obstacle_in_scan: true,
             obstacle_in_avoid: true,
+            ..Heard::default()
         };
         for k in 10..30 {
             f.step(k, k as f64 * 0.02, 0.02, heard, &no_bids, &P());
@@ -443,7 +490,7 @@ mod transition_tests {
             }
             f.current.phase = Phase::Done;
             let members: Vec<usize> = (0..n).collect();
-            let heard = Heard { obstacle_in_scan: true, obstacle_in_avoid: true };
+            let heard = Heard { obstacle_in_scan: true, obstacle_in_avoid: true, ..Heard::default() };
             let mut c = costs.iter().cycle();
             for step in 0..40u64 {
                 // Every robot bids a random cost for every open FP of every candidate.
@@ -459,5 +506,50 @@ mod transition_tests {
                 }
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod rebuild_tests {
+    use super::*;
+
+    #[test]
+    fn a_rebuild_request_rebuilds_once_from_that_fp() {
+        let mut f =
+            Formation::new(ShapeKind::Line, vec![ShapeKind::Line], 0.36, 0.611, 1).expecting(4);
+        f.current = Assignment::with_leader(ShapeKind::Line, 0.36, 4, 0);
+        f.current.robot_of_fp = vec![Some(0), Some(1), Some(2), Some(3)];
+        f.current.phase = Phase::Done;
+        let heard = Heard {
+            rebuild_from_fp: Some(2),
+            ..Heard::default()
+        };
+        let changes = f.step(100, 2.0, 0.02, heard, &|_, _| vec![], &Params::default());
+        assert_eq!(
+            changes,
+            vec![Change::Rebuilt {
+                from_fp: 2,
+                failed: 2
+            }]
+        );
+        assert_eq!(f.failed, vec![2]);
+        assert_eq!(f.current.shape.len(), 3);
+        assert_eq!(f.current.robot_of_fp, vec![Some(0), Some(1), None]);
+        // Robot 3 takes FP2 in the next round.
+        let bids = |_: u32, _: u64| {
+            vec![Bid {
+                robot: 3,
+                shape: ShapeKind::Line,
+                fp: 2,
+                cost_m: 0.36,
+            }]
+        };
+        f.step(101, 2.02, 0.02, Heard::default(), &bids, &Params::default());
+        assert_eq!(f.current.robot_of_fp, vec![Some(0), Some(1), Some(3)]);
+        assert_eq!(f.current.phase, Phase::Done);
+        // A late copy of the request (robot 2 is failed already) changes nothing.
+        assert!(f
+            .step(102, 2.04, 0.02, heard, &|_, _| vec![], &Params::default())
+            .is_empty());
     }
 }

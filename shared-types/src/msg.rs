@@ -4,6 +4,7 @@
 pub mod agent_to_agent;
 pub mod agent_to_launcher;
 pub mod agent_to_world;
+pub mod launcher_to_world;
 pub mod tracker_to_agent;
 pub mod world_to_agent;
 pub mod world_to_observers;

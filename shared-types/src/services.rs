@@ -4,6 +4,7 @@
 use crate::msg::agent_to_agent::{Bids, Flags};
 use crate::msg::agent_to_launcher::Status;
 use crate::msg::agent_to_world::Cmd;
+use crate::msg::launcher_to_world::Control;
 use crate::msg::tracker_to_agent::Markers;
 use crate::msg::world_to_agent::Scan;
 use crate::msg::world_to_observers::Truth;
@@ -201,6 +202,12 @@ impl Run {
     /// `swarm/flags`: every agent's broadcast flags and heartbeat.
     pub fn flags(&self, node: &Node<Svc>) -> Result<PubSub<Flags>, OpenError> {
         self.pubsub(node, "swarm/flags", self.agents, self.agents + 1, 4, true)
+    }
+
+    /// `world/control`: the launcher tells world-sim that the events of a step are done (it
+    /// notifies on `world/cmd`).
+    pub fn control(&self, node: &Node<Svc>) -> Result<PubSub<Control>, OpenError> {
+        self.pubsub(node, "world/control", 1, 2, 8, true)
     }
 
     /// `agent/<i>/status`: telemetry to the launcher.

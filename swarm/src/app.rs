@@ -66,8 +66,8 @@ fn run_command(args: RunArgs) -> i32 {
         Ok(s) => s,
         Err(e) => return user_error(&e.to_string()),
     };
-    if !s.events.is_empty() {
-        return user_error("failure injection (--kill, --spawn, [[events]]) is not available yet");
+    if s.events.iter().any(|e| e.spawn.is_some()) {
+        return user_error("adding robots (--spawn, [[events]] spawn) is not available yet");
     }
     let out_dir = args
         .out

@@ -86,6 +86,7 @@ pub struct Metrics {
     /// When each robot was last wall following and escaping, s (for one event per episode).
     in_mode_s: Vec<[Option<f64>; 2]>,
     shape_now: Option<u8>,
+    rebuilds_seen: u8,
     shrinking: bool,
     pub fl: Option<usize>,
     /// Every robot's positions every few steps, m.
@@ -131,6 +132,7 @@ impl Metrics {
             last_assignment: vec![],
             in_mode_s: vec![],
             shape_now: None,
+            rebuilds_seen: 0,
             shrinking: false,
             fl: None,
             traces: vec![],
@@ -138,6 +140,21 @@ impl Metrics {
             snapshot_every_steps,
             mean_now_m: 0.0,
             series: vec![],
+        }
+    }
+
+    /// Robot `robot` failed at `t_s` (its agent was killed): the event, once.
+    pub fn record_failure(&mut self, robot: usize, t_s: f64, cause: &str) {
+        if self.stopped.len() <= robot {
+            self.stopped.resize(robot + 1, false);
+        }
+        if !self.stopped[robot] {
+            self.stopped[robot] = true;
+            self.events.push(event(
+                t_s,
+                "robot_failed",
+                json!({"robot": robot, "cause": cause}),
+            ));
         }
     }
 
@@ -188,7 +205,7 @@ impl Metrics {
         if self.traces.len() < n {
             self.traces.resize(n, vec![]);
             self.lost.resize(n, false);
-            self.stopped.resize(n, false);
+            self.stopped.resize(n.max(self.stopped.len()), false);
             self.in_mode_s.resize(n, [None; 2]);
         }
         let pos: Vec<DVec2> = robots.iter().map(|r| DVec2::new(r.x_m, r.y_m)).collect();
@@ -425,6 +442,18 @@ impl Metrics {
                         .push(event(t_s, kind, json!({"robot": i, "fp": s.fp})));
                 }
                 self.in_mode_s[i][k] = Some(t_s);
+            }
+        }
+        // Rebuilds: every agent counts them; the first to report a new one makes the event.
+        if let Some(s) = active
+            .iter()
+            .filter_map(|&i| status_of(i))
+            .max_by_key(|s| s.rebuilds)
+        {
+            if s.rebuilds > self.rebuilds_seen {
+                self.rebuilds_seen = s.rebuilds;
+                self.events
+                    .push(event(t_s, "rebuild", json!({"from_fp": s.rebuild_from_fp})));
             }
         }
         // Shape and scale are the formation's: every agent holds the same; read the FL's.

@@ -6,6 +6,7 @@ use crate::report::{report, RunFacts};
 use crate::svg::trajectory_svg;
 use indicatif::{ProgressBar, ProgressStyle};
 use shared_types::msg::agent_to_launcher::Status;
+use shared_types::msg::launcher_to_world::Control;
 use shared_types::msg::world_to_observers::Truth;
 use shared_types::process::termination_requested;
 use shared_types::scenario::Scenario;
@@ -105,6 +106,9 @@ pub fn run(s: &Scenario, opts: &RunOptions) -> Result<RunOutcome, RunError> {
         .map(|i| run.status(&node, i)?.subscriber_builder().create().port())
         .collect::<Result<Vec<_>, _>>()?;
 
+    let control = run.control(&node)?.publisher_builder().create().port()?;
+    let control_wake = run.cmd_event(&node)?.notifier_builder().create().port()?;
+    let kills = s.kill_steps();
     let mut children = Children::start(s, opts, &scenario_path)?;
     let mut metrics = Metrics::new(s);
     let bar = progress_bar(s, opts.progress);
@@ -135,6 +139,21 @@ pub fn run(s: &Scenario, opts: &RunOptions) -> Result<RunOutcome, RunError> {
         // Truth first, then status: the status of step k is sent before world-sim can publish
         // step k + 1, so once k + 1 is here every status of k is too.
         while let Ok(Some(t)) = truth.receive() {
+            // Failure injection: kill what is due at this step as soon as it is published
+            // (world-sim holds the step until then), then let world-sim go on.
+            let due: Vec<usize> = kills
+                .iter()
+                .filter(|(k, _)| *k == t.step)
+                .map(|(_, r)| *r)
+                .collect();
+            if !due.is_empty() {
+                for &r in &due {
+                    children.kill_agent(r);
+                    metrics.record_failure(r, t.t_s, "killed");
+                }
+                let _ = control.send_copy(Control { step: t.step });
+                let _ = control_wake.notify();
+            }
             pending.push_back(Box::new(*t));
             seen_any = true;
         }
@@ -330,6 +349,16 @@ impl Children {
             }
         }
         Ok(me)
+    }
+
+    /// Kills robot `robot`'s agent with SIGKILL, as a robot whose computer died, and reaps it.
+    fn kill_agent(&mut self, robot: usize) {
+        let name = format!("robot-agent {robot}");
+        if let Some(k) = self.procs.iter().position(|(n, _)| *n == name) {
+            let (_, mut c) = self.procs.remove(k);
+            let _ = c.kill();
+            let _ = c.wait();
+        }
     }
 
     /// The first process that has exited on its own, if any.

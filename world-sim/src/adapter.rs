@@ -10,12 +10,15 @@
 use crate::kinematics::DriveLimits;
 use crate::lidar::{add_noise, LaserParams};
 use crate::world::{step, World, WorldParams};
+use iceoryx2::port::listener::Listener;
 use iceoryx2::port::publisher::Publisher;
+use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::port::{BackpressureAction, BackpressureInfo};
 use iceoryx2::prelude::PortFactory;
 use rand_chacha::ChaCha8Rng;
 use shared_types::geometry::Pose;
 use shared_types::msg::agent_to_world::Cmd;
+use shared_types::msg::launcher_to_world::Control;
 use shared_types::msg::world_to_agent::Scan;
 use shared_types::msg::world_to_observers::{RobotTruth, Truth, SLOT_ACTIVE};
 use shared_types::msg::READY_STEP;
@@ -104,6 +107,8 @@ pub fn run(args: &ChildArgs) -> Result<(), WorldError> {
         .port()?;
     let truth_event = run.truth_event(&node)?.notifier_builder().create().port()?;
     let cmd_event = run.cmd_event(&node)?.listener_builder().create().port()?;
+    let control = run.control(&node)?.subscriber_builder().create().port()?;
+    let kills = s.kill_steps();
     let mut scans = Vec::with_capacity(run.agents);
     let mut wakes = Vec::with_capacity(run.agents);
     let mut cmds_in = Vec::with_capacity(run.agents);
@@ -185,6 +190,21 @@ pub fn run(args: &ChildArgs) -> Result<(), WorldError> {
             }
             break;
         }
+        // A robot killed at this step stops now; in lockstep the step waits until the
+        // launcher has killed its agent, so that no agent acts on it first.
+        let due: Vec<usize> = kills
+            .iter()
+            .filter(|(ks, _)| *ks == k)
+            .map(|(_, r)| *r)
+            .collect();
+        if !due.is_empty() {
+            due.iter()
+                .filter(|&&r| r < n)
+                .for_each(|&r| world.stop_robot(r));
+            if lockstep && !wait_for_control(&control, &cmd_event, k) {
+                return Ok(());
+            }
+        }
         for i in 0..n {
             if world.robots[i].slot != SLOT_ACTIVE {
                 continue;
@@ -256,6 +276,26 @@ pub fn run(args: &ChildArgs) -> Result<(), WorldError> {
         step(&mut world, &params, &cmds);
     }
     Ok(())
+}
+
+/// Waits until the launcher says the events of step `k` are done; false on a stop request.
+fn wait_for_control(control: &Subscriber<Svc, Control, ()>, wake: &Listener<Svc>, k: u64) -> bool {
+    let since = Instant::now();
+    loop {
+        while let Ok(Some(c)) = control.receive() {
+            if c.step >= k {
+                return true;
+            }
+        }
+        if termination_requested() {
+            return false;
+        }
+        // The launcher is a process of the run: if it never answers, the run goes on anyway.
+        if since.elapsed() > STARTUP_LIMIT {
+            return true;
+        }
+        let _ = wake.timed_wait(|_| {}, POLL);
+    }
 }
 
 fn publish_truth(

@@ -34,7 +34,9 @@ pub struct Status {
     pub lost: u8,
     /// Non-zero when its scan shows an obstacle (not a robot) within R_scan.
     pub sees_obstacle: u8,
-    pub _pad: [u8; 3],
+    /// Rebuilds of the formation so far, and the FP the last one started from ([`NONE`]).
+    pub rebuilds: u8,
+    pub rebuild_from_fp: u16,
     /// The constraint to each LL: the FP's offset from it, formation frame, current scale, m.
     pub offsets_m: [[f64; 2]; 2],
     /// Current scale of the constraints (K_scale_min to 1).
@@ -59,7 +61,8 @@ impl Default for Status {
             ll_count: 0,
             lost: 0,
             sees_obstacle: 0,
-            _pad: [0; 3],
+            rebuilds: 0,
+            rebuild_from_fp: NONE,
             offsets_m: [[0.0; 2]; 2],
             scale: 1.0,
             d_error_m: 0.0,

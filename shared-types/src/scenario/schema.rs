@@ -327,6 +327,17 @@ impl Scenario {
         self.robots.len() + self.events.iter().filter(|e| e.spawn.is_some()).count()
     }
 
+    /// The kills of the scenario's events: (step, robot), in order of step then robot.
+    pub fn kill_steps(&self) -> Vec<(u64, usize)> {
+        let mut k: Vec<(u64, usize)> = self
+            .events
+            .iter()
+            .filter_map(|e| e.kill.map(|r| ((e.at_s / self.dt_s).round() as u64, r)))
+            .collect();
+        k.sort_unstable();
+        k
+    }
+
     /// Steps in `duration_s`.
     pub fn max_steps(&self) -> u64 {
         (self.duration_s / self.dt_s).ceil() as u64
