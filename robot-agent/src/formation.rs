@@ -521,7 +521,7 @@ mod rebuild_tests {
         f.current.robot_of_fp = vec![Some(0), Some(1), Some(2), Some(3)];
         f.current.phase = Phase::Done;
         let heard = Heard {
-            rebuild_from_fp: Some(2),
+            rebuild: Some((2, 0)),
             ..Heard::default()
         };
         let changes = f.step(100, 2.0, 0.02, heard, &|_, _| vec![], &Params::default());
