@@ -83,3 +83,54 @@ fn sigterm_ends_a_realtime_run_cleanly() {
 fn sigint_ends_a_realtime_run_cleanly() {
     interrupted_realtime_run(libc::SIGINT, "sigint");
 }
+
+#[test]
+fn a_run_after_a_sigkilled_launcher_starts_cleanly() {
+    let (id, out) = unique("sigkill");
+    let child = Command::new(bin_dir().join("swarm"))
+        .args([
+            "run",
+            "scenarios/open.toml",
+            "--set",
+            "mode=realtime",
+            "--out",
+            &out.display().to_string(),
+            "--run-id",
+            &id,
+            "--quiet",
+        ])
+        .current_dir(root())
+        .stdin(Stdio::null())
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let start = Instant::now();
+    while processes_with(&id).len() < 6 && start.elapsed() < Duration::from_secs(60) {
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    std::thread::sleep(Duration::from_secs(1));
+    unsafe {
+        libc::kill(child.id() as i32, libc::SIGKILL);
+    }
+    let _ = wait_with_watchdog(child, Duration::from_secs(10));
+    // The children get SIGTERM when the launcher dies (PDEATHSIG) and end by themselves.
+    let start = Instant::now();
+    while !processes_with(&id).is_empty() && start.elapsed() < Duration::from_secs(10) {
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    assert!(
+        processes_with(&id).is_empty(),
+        "children outlived a SIGKILLed launcher: {:?}",
+        processes_with(&id)
+    );
+    // The next run starts, completes, and cleans up what the killed launcher left.
+    let (r, next, _) = swarm_tests::run_report("scenarios/open.toml", "after-sigkill", &[]);
+    assert_eq!(r["completed"], true);
+    assert!(leftovers(&next).is_empty());
+    assert!(
+        leftovers(&id).is_empty(),
+        "the killed run's resources were not cleaned up: {:?}",
+        leftovers(&id)
+    );
+}
