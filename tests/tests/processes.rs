@@ -1,13 +1,13 @@
 //! A realtime run is separate processes; SIGTERM or SIGINT to the launcher ends every child,
 //! leaves no iceoryx2 resource, and still writes the report.
 
-use std::process::{Command, Stdio};
+use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 use swarm_tests::{bin_dir, leftovers, processes_with, root, unique, wait_with_watchdog};
 
-fn interrupted_realtime_run(signal: i32, tag: &str) {
-    let (id, out) = unique(tag);
-    let child = Command::new(bin_dir().join("swarm"))
+/// Starts `swarm run scenarios/open.toml` in realtime under run id `id`, output in `out`.
+fn start_realtime_run(id: &str, out: &std::path::Path) -> Child {
+    Command::new(bin_dir().join("swarm"))
         .args([
             "run",
             "scenarios/open.toml",
@@ -16,7 +16,7 @@ fn interrupted_realtime_run(signal: i32, tag: &str) {
             "--out",
             &out.display().to_string(),
             "--run-id",
-            &id,
+            id,
             "--quiet",
         ])
         .current_dir(root())
@@ -24,7 +24,12 @@ fn interrupted_realtime_run(signal: i32, tag: &str) {
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
         .spawn()
-        .unwrap();
+        .unwrap()
+}
+
+fn interrupted_realtime_run(signal: i32, tag: &str) {
+    let (id, out) = unique(tag);
+    let child = start_realtime_run(&id, &out);
     // Wait (with a watchdog) until the robots have been assigned: every process is up.
     let start = Instant::now();
     let mut procs = vec![];
@@ -87,24 +92,7 @@ fn sigint_ends_a_realtime_run_cleanly() {
 #[test]
 fn a_run_after_a_sigkilled_launcher_starts_cleanly() {
     let (id, out) = unique("sigkill");
-    let child = Command::new(bin_dir().join("swarm"))
-        .args([
-            "run",
-            "scenarios/open.toml",
-            "--set",
-            "mode=realtime",
-            "--out",
-            &out.display().to_string(),
-            "--run-id",
-            &id,
-            "--quiet",
-        ])
-        .current_dir(root())
-        .stdin(Stdio::null())
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
+    let child = start_realtime_run(&id, &out);
     let start = Instant::now();
     while processes_with(&id).len() < 6 && start.elapsed() < Duration::from_secs(60) {
         std::thread::sleep(Duration::from_millis(50));
