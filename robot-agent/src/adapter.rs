@@ -117,6 +117,8 @@ pub fn run(args: &ChildArgs) -> Result<(), OpenError> {
             match markers.iter().rev().find(|m| m.step == want) {
                 Some(m) => Some(m.as_ref()),
                 None if markers.back().is_some_and(|m| m.step > want) => None,
+                // An agent started during the run (a robot added) missed that delivery.
+                None if last_step.is_none() && k > 0 => None,
                 None => continue, // not delivered yet: wait for the tracker's wake-up
             }
         } else {

@@ -15,16 +15,19 @@ use crate::avoidance::{from_forward, slow_down, turn_away};
 use crate::config::AgentConfig;
 use crate::cost::{bid_cost, body_to_formation, fp_error, FpError};
 use crate::escape::{escape_cmd, Escape};
-use crate::formation::{Change, Formation, Heard};
+use crate::formation::{Change, Formation, Heard, Request};
+use crate::join::{formation_from_flags, join_fp};
 use crate::leader::{leader_cmd, path, LeaderState};
 use crate::perception::{is_free, objects, sightings, Object, ScanView, Sighting};
+use crate::rejoin::Rejoin;
 use crate::scaling::min_scale;
 use crate::velocity::velocity;
 use crate::wall_follow::{should_follow, wall_speed};
 use glam::DVec2;
 use shared_types::geometry::{wrap_angle, Pose};
 use shared_types::msg::agent_to_agent::{
-    BidEntry, Bids, Flags, FLAG_LEADER, FLAG_OBSTACLE_IN_AVOID, FLAG_OBSTACLE_IN_SCAN, FLAG_REBUILD,
+    BidEntry, Bids, Flags, FLAG_EVALUATING, FLAG_JOIN, FLAG_LEADER, FLAG_OBSTACLE_IN_AVOID,
+    FLAG_OBSTACLE_IN_SCAN, FLAG_REBUILD,
 };
 use shared_types::msg::agent_to_launcher::{
     Status, MODE_AVOIDING, MODE_ESCAPING, MODE_NORMAL, MODE_UNASSIGNED, MODE_WALL_FOLLOWING, NONE,
@@ -86,12 +89,29 @@ pub struct Agent {
     /// Each robot's last marker and its step; this step's markers with short gaps filled.
     last_seen: Vec<Option<(Pose, u64)>>,
     markers: Vec<Option<Pose>>,
-    /// The newest step at which each robot's flags were heard.
+    /// The newest step at which each robot's flags were heard, and the distance from its FP
+    /// they gave, m.
     heard_at: Vec<u64>,
+    heard_d_m: Vec<f64>,
+    heard_lag_m: Vec<f64>,
+    /// How far this robot's FP lies ahead of it, m (see `Flags::lag_m`).
+    lag_m: f64,
+    rejoin: Rejoin,
+    /// The fraction of the formation's speed the FL drives at in this step.
+    speed_factor: f64,
+    /// A robot added to the running formation, until it is a member.
+    joining: bool,
+    /// Steps in a row this robot has had no FP.
+    steps_without_fp: u64,
 }
 
 /// An LL whose flags have not been heard for this many steps has failed (0.5 s at 50 Hz).
 const HEARTBEAT_LOSS_STEPS: u64 = 25;
+
+/// A member left without a FP by a rebuild waits this long (3 s) for one before it goes on
+/// where its FP was: the FP it will get is usually near, but one hidden behind the failed
+/// robot never comes in sight if it stands still.
+const CARRY_WITHOUT_FP_AFTER_STEPS: u64 = 150;
 
 /// A marker missing for up to this many steps is taken to be where it was last seen.
 const MARKER_HOLD_STEPS: u64 = 5;
@@ -108,6 +128,7 @@ impl Agent {
             cfg.round_lag_steps,
         )
         .expecting(cfg.robots);
+        let joining = cfg.robot >= cfg.robots;
         Self {
             cfg,
             path,
@@ -121,6 +142,13 @@ impl Agent {
             last_seen: vec![],
             markers: vec![],
             heard_at: vec![],
+            heard_d_m: vec![],
+            heard_lag_m: vec![],
+            lag_m: 0.0,
+            rejoin: Rejoin::default(),
+            speed_factor: 1.0,
+            joining,
+            steps_without_fp: 0,
         }
     }
 
@@ -136,22 +164,55 @@ impl Agent {
     pub fn step(&mut self, inp: &Inputs) -> Outputs {
         let me = self.cfg.robot;
         self.update_own_pose(inp.markers.get(me).copied().flatten());
+        if self.joining && !self.formation.set_off {
+            if let Some(h) = formation_from_flags(inp.flags, me) {
+                self.formation
+                    .adopt(h.kind, h.robot_of_fp, h.epoch, h.scale);
+            }
+        }
+        self.joining &= !self.formation.members.contains(&me);
+        self.steps_without_fp = match self.formation.current.fp_of(me) {
+            Some(_) => 0,
+            None => self.steps_without_fp + 1,
+        };
         self.hear_leader(inp.flags);
         let heard = hear(inp.flags, self.formation.epoch);
         for f in inp.flags {
             let r = f.robot as usize;
             if r >= self.heard_at.len() {
                 self.heard_at.resize(r + 1, 0);
+                self.heard_d_m.resize(r + 1, -1.0);
+                self.heard_lag_m.resize(r + 1, 0.0);
             }
-            self.heard_at[r] = self.heard_at[r].max(f.step);
+            if f.step >= self.heard_at[r] {
+                self.heard_at[r] = f.step;
+                self.heard_d_m[r] = f.d_error_m as f64;
+                self.heard_lag_m[r] = f.lag_m as f64;
+            }
         }
         let decode = |epoch: u32, step: u64| decode_bids(inp.bids, epoch, step);
-        let changes = self.formation.step(
-            inp.step,
+        // A newcomer holds no formation of its own until it has learnt the others'.
+        let changes = if self.joining && !self.formation.set_off {
+            vec![]
+        } else {
+            self.formation.step(
+                inp.step,
+                inp.t_s,
+                self.cfg.dt_s,
+                heard,
+                &decode,
+                &self.cfg.params,
+            )
+        };
+        self.joining &= !self.formation.members.contains(&me);
+        let rebuilt = changes.iter().any(|c| matches!(c, Change::Rebuilt { .. }));
+        let farthest = self.farthest_follower_m();
+        self.speed_factor = self.rejoin.update(
             inp.t_s,
-            self.cfg.dt_s,
-            heard,
-            &decode,
+            rebuilt,
+            self.formation.current.phase == Phase::Done && farthest.is_some(),
+            farthest.map_or(0.0, |f| f.0),
+            farthest.map_or(0.0, |f| f.1),
             &self.cfg.params,
         );
 
@@ -202,11 +263,36 @@ impl Agent {
             }
         }
         status.sees_obstacle = (flags.bits & FLAG_OBSTACLE_IN_SCAN != 0) as u8;
+        flags.d_error_m = if status.fp == NONE {
+            -1.0
+        } else {
+            status.d_error_m as f32
+        };
+        flags.lag_m = if status.fp == NONE || status.fp == 0 {
+            0.0
+        } else {
+            self.lag_m as f32
+        };
         status.rebuilds = self.formation.rebuilds.min(255) as u8;
         status.rebuild_from_fp = self.formation.last_rebuild_fp.map_or(NONE, |f| f as u16);
-        if let Some(fp) = self.failed_member_fp(inp.step) {
+        if let Some((r, joined)) = self.formation.last_rebuild_for {
+            status.rebuild_robot = r as u16;
+            status.rebuild_joined = joined as u8;
+        }
+        flags.fp = status.fp;
+        flags.shape = status.shape;
+        flags.scale = self.formation.scale as f32;
+        if self.formation.evaluating() {
+            flags.bits |= FLAG_EVALUATING;
+        }
+        if let Some(r) = self.failed_member(inp.step) {
             flags.bits |= FLAG_REBUILD;
+            flags.rebuild_from_fp = r.from_fp as u32;
+            flags.rebuild_robot = r.robot as u16;
+        } else if let Some(fp) = self.join_request() {
+            flags.bits |= FLAG_JOIN;
             flags.rebuild_from_fp = fp as u32;
+            flags.rebuild_robot = me as u16;
         }
         if self.is_leader() {
             if let Some(own) = self.own {
@@ -225,24 +311,78 @@ impl Agent {
         }
     }
 
+    /// The largest distance from its FP and the largest lag behind it that the followers of
+    /// the assignment in use last reported, m; `None` while one of them has not yet reported
+    /// having an FP.
+    fn farthest_follower_m(&self) -> Option<(f64, f64)> {
+        let a = &self.formation.current;
+        a.robot_of_fp
+            .iter()
+            .skip(1)
+            .flatten()
+            .map(|&r| {
+                let d = self.heard_d_m.get(r).copied().unwrap_or(-1.0);
+                (d, self.heard_lag_m.get(r).copied().unwrap_or(0.0))
+            })
+            .try_fold((0.0, 0.0), |(dm, lm): (f64, f64), (d, l)| {
+                (d >= 0.0).then(|| (dm.max(d), lm.max(l)))
+            })
+    }
+
     fn is_leader(&self) -> bool {
         self.formation.current.leader() == Some(self.cfg.robot)
     }
 
-    /// The FP of a formation member that has gone silent (no flags, its heartbeat, for
-    /// [`HEARTBEAT_LOSS_STEPS`]): the rebuild to ask for. Every agent hears every heartbeat,
-    /// so a failed robot with no followers (at the last FP) is noticed too.
-    fn failed_member_fp(&self, step: u64) -> Option<usize> {
-        let a = &self.formation.current;
+    /// A formation member that has gone silent (no flags, its heartbeat, for
+    /// [`HEARTBEAT_LOSS_STEPS`]): the rebuild to ask for, from its FP, or, if it has none (it
+    /// failed during a rebuild), from the first FP still open. Every agent hears every
+    /// heartbeat, so a failed robot with no followers (at the last FP) is noticed too; of
+    /// several, the one at the first FP goes first.
+    fn failed_member(&self, step: u64) -> Option<Request> {
+        let f = &self.formation;
+        let a = &f.current;
         let silent = |r: usize| {
             r != self.cfg.robot
                 && self.heard_at.get(r).copied().unwrap_or(0) + HEARTBEAT_LOSS_STEPS < step
         };
-        a.robot_of_fp.iter().position(|r| r.is_some_and(silent))
+        let first_open = a.robot_of_fp.iter().position(Option::is_none).unwrap_or(0);
+        let members: Vec<usize> = if f.members.is_empty() {
+            a.robot_of_fp.iter().flatten().copied().collect()
+        } else {
+            f.members.clone()
+        };
+        members
+            .into_iter()
+            .filter(|&r| silent(r))
+            .map(|r| Request {
+                from_fp: a.fp_of(r).unwrap_or(first_open),
+                robot: r,
+                joins: false,
+                epoch: f.epoch,
+            })
+            .min()
+    }
+
+    /// A newcomer that holds the formation asks to join it from its nearest neighbour's FP.
+    fn join_request(&self) -> Option<usize> {
+        if !self.joining || !self.formation.set_off {
+            return None;
+        }
+        let own = self.own?;
+        let fps: Vec<usize> = self
+            .formation
+            .current
+            .robot_of_fp
+            .iter()
+            .flatten()
+            .copied()
+            .collect();
+        join_fp(own.p(), &self.markers, &fps)
     }
 
     /// The markers of this step, with a robot whose marker the camera missed for a step or two
-    /// kept where it was last seen: a dropped frame is not a lost leader.
+    /// kept where it was last seen (a dropped frame is not a lost leader), and failed robots'
+    /// markers left out.
     fn remember_markers(&mut self, step: u64, markers: &[Option<Pose>]) {
         self.last_seen
             .resize(markers.len().max(self.last_seen.len()), None);
@@ -253,7 +393,11 @@ impl Agent {
             }
             let held =
                 self.last_seen[j].filter(|(_, k)| step.saturating_sub(*k) <= MARKER_HOLD_STEPS);
-            self.markers.push(held.map(|(p, _)| p));
+            // A failed robot is no longer a formation member but a thing in the way: without
+            // its marker its scan return is an obstacle, which robots turn away from (they
+            // only slow down for robots, and would wait behind it for ever).
+            let failed = self.formation.failed.contains(&j);
+            self.markers.push(held.filter(|_| !failed).map(|(p, _)| p));
         }
     }
 
@@ -385,6 +529,40 @@ impl Agent {
             .collect()
     }
 
+    /// As [`Agent::errors_to`], from the LLs that are in place (within R_dzone of their own FPs
+    /// by their flags) if any is in sight, else from all in sight. An LL still on its way to
+    /// its FP, after a rebuild or a morph, would drag its followers along its way there; the FP
+    /// it will hold is better told by an LL in place. (The paper averages over all LLs.)
+    fn errors_from_placed(
+        &self,
+        a: &Assignment,
+        fp: usize,
+        own: Pose,
+        seen: &[Sighting],
+    ) -> Vec<FpError> {
+        let beta = self.beta(own);
+        let scale = self.formation.scale;
+        let dzone = self.cfg.params.r_dzone_m;
+        let mut placed = vec![];
+        let mut all = vec![];
+        for (ll, offset) in a.lls_of(fp) {
+            let Some(s) = seen.iter().find(|s| s.robot == ll) else {
+                continue;
+            };
+            let e = fp_error(body_to_formation(s.rel_m, beta), offset * scale);
+            let d = self.heard_d_m.get(ll).copied().unwrap_or(-1.0);
+            if (0.0..=dzone).contains(&d) {
+                placed.push(e);
+            }
+            all.push(e);
+        }
+        if placed.is_empty() {
+            all
+        } else {
+            placed
+        }
+    }
+
     /// The command of this step, before the wheel limits.
     fn control(
         &mut self,
@@ -438,7 +616,10 @@ impl Agent {
 
     /// The formation's command for this robot: the FL's pursuit or a follower's VC and AVC,
     /// with whether it is away from its FP (or, for the FL, from its destination). `None` while
-    /// the robot has no FP.
+    /// the robot has no FP, unless it is a member that has waited for one in a rebuild for
+    /// [`CARRY_WITHOUT_FP_AFTER_STEPS`]: it goes on where its FP was, with the formation, so
+    /// that it goes round what is in the way (a failed robot in a line hides the LL) and
+    /// comes in sight of the FPs it can bid for.
     fn formation_cmd(
         &mut self,
         own: Pose,
@@ -447,22 +628,35 @@ impl Agent {
     ) -> Option<(f64, f64, bool)> {
         let me = self.cfg.robot;
         let a = &self.formation.current;
-        let fp = a.fp_of(me)?;
+        let Some(fp) = a.fp_of(me) else {
+            let f = &self.formation;
+            let waited = self.steps_without_fp >= CARRY_WITHOUT_FP_AFTER_STEPS;
+            if !(f.set_off && f.members.contains(&me) && waited) {
+                return None;
+            }
+            status.mode = MODE_UNASSIGNED;
+            let beta = self.beta(own);
+            let to_fp = self.carried_fp(own, beta)?;
+            return Some(self.vc_avc(to_fp, beta));
+        };
         status.fp = fp as u16;
         status.mode = MODE_NORMAL;
         if fp == 0 {
-            // The FL sets off once every FP has its robot.
-            if a.phase != Phase::Done {
+            // The FL sets off once every FP has its robot, and does not stop for a rebuild:
+            // the robots still without an FP catch up, and an FP next to the failed robot,
+            // which no robot bids for while it is in the way, moves clear of it.
+            if a.phase != Phase::Done && !self.formation.set_off {
                 return Some((0.0, 0.0, false));
             }
             let (v, w) = leader_cmd(
                 &mut self.leader,
                 own,
                 &self.path,
-                self.cfg.speed_mps,
+                self.cfg.speed_mps * self.speed_factor,
                 self.cfg.params.k_omega,
             );
-            return Some((v, w, !self.leader.arrived));
+            // Waiting for the formation to rejoin is not being trapped.
+            return Some((v, w, !self.leader.arrived && self.speed_factor > 0.0));
         }
         let scale = self.formation.scale;
         let lls = a.lls_of(fp);
@@ -471,20 +665,13 @@ impl Agent {
             status.lls[k] = *r as u16;
             status.offsets_m[k] = [o.x * scale, o.y * scale];
         }
-        let errors = self.errors_to(a, fp, own, seen);
+        let errors = self.errors_from_placed(a, fp, own, seen);
         let beta = self.beta(own);
         let to_fp = if errors.is_empty() {
             // No LL in sight: the formation is broken here. Keep going where the FP would be,
             // so that the robot has a chance to see its LLs again.
             status.lost = 1;
-            let last = self.last_fp?;
-            let m = self.motion.unwrap_or(FormationMotion {
-                heading_rad: own.yaw,
-                speed_mps: 0.0,
-            });
-            let moved = last + DVec2::from_angle(m.heading_rad) * m.speed_mps * self.cfg.dt_s;
-            self.last_fp = Some(moved);
-            body_to_formation(own.to_body(moved - own.p()), beta)
+            self.carried_fp(own, beta)?
         } else {
             let to_fp = errors.iter().map(|e| e.to_fp_m).sum::<DVec2>() / errors.len() as f64;
             let body = DVec2::from_angle(beta).rotate(to_fp);
@@ -493,6 +680,27 @@ impl Agent {
         };
         let err = FpError { to_fp_m: to_fp };
         status.d_error_m = err.d_error_m();
+        self.lag_m = err.e_forward_m().max(0.0);
+        Some(self.vc_avc(to_fp, beta))
+    }
+
+    /// Where the FP was when an LL was last in sight, carried along with the formation's
+    /// motion: formation frame, from this robot, m.
+    fn carried_fp(&mut self, own: Pose, beta: f64) -> Option<DVec2> {
+        let last = self.last_fp?;
+        let m = self.motion.unwrap_or(FormationMotion {
+            heading_rad: own.yaw,
+            speed_mps: 0.0,
+        });
+        let moved = last + DVec2::from_angle(m.heading_rad) * m.speed_mps * self.cfg.dt_s;
+        self.last_fp = Some(moved);
+        Some(body_to_formation(own.to_body(moved - own.p()), beta))
+    }
+
+    /// The VC and AVC (eqs. 4-7) towards a FP at `to_fp` (formation frame, m), with whether
+    /// the robot is away from it.
+    fn vc_avc(&self, to_fp: DVec2, beta: f64) -> (f64, f64, bool) {
+        let err = FpError { to_fp_m: to_fp };
         let p = &self.cfg.params;
         // The FP in the body frame: rotate back from the formation frame.
         let to_fp_body = DVec2::from_angle(beta).rotate(to_fp);
@@ -500,7 +708,7 @@ impl Agent {
         let v_ff = self.motion.map_or(0.0, |m| m.speed_mps);
         let v = velocity(err.e_forward_m(), alpha, beta, v_ff, p.k_v_mps, p.k_v_e0_m);
         let w = angular_velocity(alpha, beta, err.d_error_m(), p.r_dzone_m, p.k_omega);
-        Some((v, w, err.d_error_m() > p.r_dzone_m))
+        (v, w, err.d_error_m() > p.r_dzone_m)
     }
 }
 
@@ -557,8 +765,13 @@ fn hear(flags: &[Flags], epoch: u32) -> Heard {
         obstacle_in_avoid: newest.iter().any(|f| f.bits & FLAG_OBSTACLE_IN_AVOID != 0),
         rebuild: newest
             .iter()
-            .filter(|f| f.bits & FLAG_REBUILD != 0 && f.epoch == epoch)
-            .map(|f| (f.rebuild_from_fp as usize, f.epoch))
+            .filter(|f| f.bits & (FLAG_REBUILD | FLAG_JOIN) != 0 && f.epoch == epoch)
+            .map(|f| Request {
+                from_fp: f.rebuild_from_fp as usize,
+                robot: f.rebuild_robot as usize,
+                joins: f.bits & FLAG_REBUILD == 0,
+                epoch: f.epoch,
+            })
             .min(),
     }
 }

@@ -99,22 +99,17 @@ impl Assignment {
         a
     }
 
-    /// The assignment to rebuild after the robots `gone` failed (Section IV): the last shape
-    /// for the robots left, FPs before `from_fp` kept as they are, the rest open for bids
-    /// again; from FP 0 (the FL failed) a new leader election first.
-    pub fn rebuilt(&self, from_fp: usize, gone: &[usize]) -> Self {
-        let left = self
-            .robot_of_fp
-            .iter()
-            .flatten()
-            .filter(|r| !gone.contains(r))
-            .count();
+    /// The assignment to rebuild for the robots `members` after one failed or joined (Section
+    /// IV): the last shape for them, FPs before `from_fp` kept as they are, the rest open for
+    /// bids again; from FP 0 (the FL failed) a new leader election first.
+    pub fn rebuilt(&self, from_fp: usize, members: &[usize]) -> Self {
+        let left = members.len();
         let keep = |fp: usize| {
             self.robot_of_fp
                 .get(fp)
                 .copied()
                 .flatten()
-                .filter(|r| !gone.contains(r))
+                .filter(|r| members.contains(r))
         };
         match (from_fp, keep(0)) {
             (1.., Some(fl)) => {
@@ -365,18 +360,23 @@ mod tests {
         a.robot_of_fp = (0..5).map(Some).collect();
         a.cost_of_fp = vec![0.0, 0.1, 0.2, 0.3, 0.4];
         a.phase = Phase::Done;
-        let r = a.rebuilt(2, &[2]);
+        let r = a.rebuilt(2, &[0, 1, 3, 4]);
         assert_eq!(r.shape.len(), 4);
         assert_eq!(r.robot_of_fp, vec![Some(0), Some(1), None, None]);
         assert_eq!(r.phase, Phase::Assigning);
         assert_eq!(r.open_fps()[0], 2);
         // The FL fails: a new election among those left.
-        let r = a.rebuilt(0, &[0]);
+        let r = a.rebuilt(0, &[1, 2, 3, 4]);
         assert_eq!(r.phase, Phase::ElectLeader);
         // The last FP's robot fails: nothing to reassign.
-        let r = a.rebuilt(4, &[4]);
+        let r = a.rebuilt(4, &[0, 1, 2, 3]);
         assert_eq!(r.phase, Phase::Done);
         assert_eq!(r.robot_of_fp, vec![Some(0), Some(1), Some(2), Some(3)]);
+        // Robot 5 joins next to robot 3: FPs 0-2 stay, 3-5 open for the six.
+        let r = a.rebuilt(3, &[0, 1, 2, 3, 4, 5]);
+        assert_eq!(r.shape.len(), 6);
+        assert_eq!(r.robot_of_fp[..4], [Some(0), Some(1), Some(2), None]);
+        assert_eq!(r.open_fps()[0], 3);
     }
 
     #[test]

@@ -20,8 +20,20 @@ pub struct Heard {
     pub obstacle_in_scan: bool,
     /// Some robot sees an obstacle within R_avoid (consider morphing).
     pub obstacle_in_avoid: bool,
-    /// Some robot asks for a rebuild from this FP (the robot there failed), in this epoch.
-    pub rebuild: Option<(usize, u32)>,
+    /// Some robot asks for a rebuild, in this epoch.
+    pub rebuild: Option<Request>,
+}
+
+/// A request for a rebuild (Section IV), as a flag carries it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
+pub struct Request {
+    /// The FP to rebuild from.
+    pub from_fp: usize,
+    /// The robot that failed, or that joins.
+    pub robot: usize,
+    pub joins: bool,
+    /// The epoch the request is about.
+    pub epoch: u32,
 }
 
 /// Something that happened to the formation in a step.
@@ -31,8 +43,12 @@ pub enum Change {
     Assigned,
     /// The formation took another shape.
     Morphed { from: ShapeKind, to: ShapeKind },
-    /// The robot at `from_fp` failed; the formation is rebuilt from that FP on.
-    Rebuilt { from_fp: usize, failed: usize },
+    /// The formation is rebuilt from `from_fp` on: `robot` failed, or joined.
+    Rebuilt {
+        from_fp: usize,
+        robot: usize,
+        joined: bool,
+    },
 }
 
 /// Reruns of the assignment for several shapes, to choose one.
@@ -74,9 +90,17 @@ pub struct Formation {
     election_rounds: u32,
     /// Robots known to have failed (they stay in the world as obstacles).
     pub failed: Vec<usize>,
+    /// The robots of the formation (the first election's bidders, less those that failed, and
+    /// those that joined), in order.
+    pub members: Vec<usize>,
+    /// Whether every FP has had its robot once: the formation has set off, and a rebuild
+    /// does not stop it again.
+    pub set_off: bool,
     /// Rebuilds so far, and the FP the last one started from.
     pub rebuilds: u32,
     pub last_rebuild_fp: Option<usize>,
+    /// The robot the last rebuild was for, and whether it joined (else it failed).
+    pub last_rebuild_for: Option<(usize, bool)>,
 }
 
 impl Formation {
@@ -101,8 +125,11 @@ impl Formation {
             expected_robots: 0,
             election_rounds: 0,
             failed: vec![],
+            members: vec![],
+            set_off: false,
             rebuilds: 0,
             last_rebuild_fp: None,
+            last_rebuild_for: None,
         }
     }
 
@@ -141,11 +168,8 @@ impl Formation {
     ) -> Vec<Change> {
         let mut changes = vec![];
         // A request from an earlier epoch is about an assignment no longer in use.
-        let request = heard
-            .rebuild
-            .filter(|&(_, e)| e == self.epoch)
-            .map(|(fp, _)| fp);
-        if let Some(change) = request.and_then(|fp| self.rebuild(fp)) {
+        let request = heard.rebuild.filter(|r| r.epoch == self.epoch);
+        if let Some(change) = request.and_then(|r| self.rebuild(r)) {
             changes.push(change);
         }
         self.scale = next_scale(self.scale, heard.obstacle_in_scan, p, dt_s, self.min_scale);
@@ -157,8 +181,13 @@ impl Formation {
                 // marker was missing at the first round is not left out of the formation.
                 self.election_rounds += 1;
             } else if self.current.phase != Phase::Done {
+                let electing = self.current.phase == Phase::ElectLeader;
                 self.current.resolve(&heard_bids);
+                if electing && self.members.is_empty() {
+                    self.members = bidders(&heard_bids, self.current.kind);
+                }
                 if self.current.phase == Phase::Done {
+                    self.set_off = true;
                     changes.push(Change::Assigned);
                 }
             }
@@ -190,38 +219,66 @@ impl Formation {
         changes
     }
 
-    /// Section IV: the robot at `fp` failed; rebuild the last shape for the robots left from
-    /// that FP on (from the election if it was the FL). Every agent does it at the same step,
-    /// on the same request.
-    fn rebuild(&mut self, fp: usize) -> Option<Change> {
-        let gone = self.current.robot_of_fp.get(fp).copied().flatten()?;
-        if self.failed.contains(&gone) {
-            return None;
-        }
-        self.failed.push(gone);
-        self.current = self.current.rebuilt(fp, &self.failed);
-        self.expected_robots = self.expected_robots.saturating_sub(1);
+    /// Section IV: a member failed, or a new robot joins; rebuild the last shape for the
+    /// members from the request's FP on: a failed robot's own FP (the FP its rebuild had
+    /// reached if it had none), a newcomer's nearest neighbour's (never the FL's); from the
+    /// election if the FL failed. Every agent does it at the same step, on the same request.
+    fn rebuild(&mut self, r: Request) -> Option<Change> {
+        let from_fp = if r.joins {
+            if !self.set_off || self.members.contains(&r.robot) || self.failed.contains(&r.robot) {
+                return None;
+            }
+            self.members.push(r.robot);
+            self.members.sort_unstable();
+            r.from_fp.max(1)
+        } else {
+            if !self.members.contains(&r.robot) {
+                return None;
+            }
+            self.members.retain(|&m| m != r.robot);
+            self.failed.push(r.robot);
+            self.current.fp_of(r.robot).unwrap_or(r.from_fp)
+        };
+        self.current = self.current.rebuilt(from_fp, &self.members);
+        self.expected_robots = self.members.len();
         self.election_rounds = 0;
         self.evaluation = None;
         self.round_step = None;
         self.epoch += 1;
         self.rebuilds += 1;
-        self.last_rebuild_fp = Some(fp);
+        self.last_rebuild_fp = Some(from_fp);
+        self.last_rebuild_for = Some((r.robot, r.joins));
         Some(Change::Rebuilt {
-            from_fp: fp,
-            failed: gone,
+            from_fp,
+            robot: r.robot,
+            joined: r.joins,
         })
     }
 
+    /// A newcomer takes on the formation the others hold, as their flags tell it: the shape,
+    /// the robot at every FP (FP 0 first), the epoch and the scale. It is then in step with
+    /// them and can ask to join.
+    pub fn adopt(&mut self, kind: ShapeKind, robot_of_fp: Vec<usize>, epoch: u32, scale: f64) {
+        let Some(&fl) = robot_of_fp.first() else {
+            return;
+        };
+        let mut a = Assignment::with_leader(kind, self.current.spacing_m, robot_of_fp.len(), fl);
+        a.robot_of_fp = robot_of_fp.iter().map(|&r| Some(r)).collect();
+        a.phase = Phase::Done;
+        self.members = robot_of_fp;
+        self.members.sort_unstable();
+        self.expected_robots = self.members.len();
+        self.current = a;
+        self.epoch = epoch;
+        self.scale = scale.clamp(self.min_scale, 1.0);
+        self.set_off = true;
+        self.evaluation = None;
+        self.round_step = None;
+    }
+
     fn election_complete(&self, bids: &[Bid]) -> bool {
-        let mut bidders: Vec<usize> = bids
-            .iter()
-            .filter(|b| b.fp == 0 && b.shape == self.current.kind)
-            .map(|b| b.robot)
-            .collect();
-        bidders.sort_unstable();
-        bidders.dedup();
-        bidders.len() >= self.expected_robots || self.election_rounds >= ELECTION_PATIENCE_ROUNDS
+        bidders(bids, self.current.kind).len() >= self.expected_robots
+            || self.election_rounds >= ELECTION_PATIENCE_ROUNDS
     }
 
     /// Sets how many robots the leader election waits for (at most
@@ -279,6 +336,18 @@ impl Formation {
         self.last_morph_s = Some(t_s);
         Some(Change::Morphed { from, to: pick })
     }
+}
+
+/// The robots that bid for FP 0 of `kind`, in order.
+fn bidders(bids: &[Bid], kind: ShapeKind) -> Vec<usize> {
+    let mut out: Vec<usize> = bids
+        .iter()
+        .filter(|b| b.fp == 0 && b.shape == kind)
+        .map(|b| b.robot)
+        .collect();
+    out.sort_unstable();
+    out.dedup();
+    out
 }
 
 #[cfg(test)]
@@ -520,8 +589,15 @@ mod rebuild_tests {
         f.current = Assignment::with_leader(ShapeKind::Line, 0.36, 4, 0);
         f.current.robot_of_fp = vec![Some(0), Some(1), Some(2), Some(3)];
         f.current.phase = Phase::Done;
+        f.members = vec![0, 1, 2, 3];
+        f.set_off = true;
         let heard = Heard {
-            rebuild: Some((2, 0)),
+            rebuild: Some(Request {
+                from_fp: 2,
+                robot: 2,
+                joins: false,
+                epoch: 0,
+            }),
             ..Heard::default()
         };
         let changes = f.step(100, 2.0, 0.02, heard, &|_, _| vec![], &Params::default());
@@ -529,10 +605,12 @@ mod rebuild_tests {
             changes,
             vec![Change::Rebuilt {
                 from_fp: 2,
-                failed: 2
+                robot: 2,
+                joined: false
             }]
         );
         assert_eq!(f.failed, vec![2]);
+        assert_eq!(f.members, vec![0, 1, 3]);
         assert_eq!(f.current.shape.len(), 3);
         assert_eq!(f.current.robot_of_fp, vec![Some(0), Some(1), None]);
         // Robot 3 takes FP2 in the next round.
@@ -548,8 +626,85 @@ mod rebuild_tests {
         assert_eq!(f.current.robot_of_fp, vec![Some(0), Some(1), Some(3)]);
         assert_eq!(f.current.phase, Phase::Done);
         // A late copy of the request (robot 2 is failed already) changes nothing.
+        let late = Heard {
+            rebuild: heard.rebuild.map(|r| Request { epoch: 1, ..r }),
+            ..heard
+        };
         assert!(f
-            .step(102, 2.04, 0.02, heard, &|_, _| vec![], &Params::default())
+            .step(102, 2.04, 0.02, late, &|_, _| vec![], &Params::default())
+            .is_empty());
+    }
+
+    /// A formation of 4 in a line, robot r at FP r, set off.
+    fn line_of_four() -> Formation {
+        let mut f =
+            Formation::new(ShapeKind::Line, vec![ShapeKind::Line], 0.36, 0.611, 1).expecting(4);
+        f.current = Assignment::with_leader(ShapeKind::Line, 0.36, 4, 0);
+        f.current.robot_of_fp = vec![Some(0), Some(1), Some(2), Some(3)];
+        f.current.phase = Phase::Done;
+        f.members = vec![0, 1, 2, 3];
+        f.set_off = true;
+        f
+    }
+
+    fn request(from_fp: usize, robot: usize, joins: bool, epoch: u32) -> Heard {
+        Heard {
+            rebuild: Some(Request {
+                from_fp,
+                robot,
+                joins,
+                epoch,
+            }),
+            ..Heard::default()
+        }
+    }
+
+    #[test]
+    fn a_second_failure_during_a_rebuild_shrinks_it_again() {
+        // Robots 1 and 2 fail together: the rebuild for robot 1 opens FPs 1-2 of a line of 3;
+        // robot 2, silent and without a FP, is then dropped from FP 1 on: a line of 2.
+        let mut f = line_of_four();
+        let p = Params::default();
+        f.step(100, 2.0, 0.02, request(1, 1, false, 0), &|_, _| vec![], &p);
+        assert_eq!(f.current.shape.len(), 3);
+        let c = f.step(101, 2.02, 0.02, request(1, 2, false, 1), &|_, _| vec![], &p);
+        assert_eq!(c.len(), 1);
+        assert_eq!(f.members, vec![0, 3]);
+        assert_eq!(f.current.shape.len(), 2);
+        assert_eq!(f.current.robot_of_fp, vec![Some(0), None]);
+        assert_eq!(f.failed, vec![1, 2]);
+    }
+
+    #[test]
+    fn a_newcomer_joins_from_its_neighbours_fp_never_the_fls() {
+        let mut f = line_of_four();
+        let p = Params::default();
+        let c = f.step(100, 2.0, 0.02, request(2, 7, true, 0), &|_, _| vec![], &p);
+        assert_eq!(
+            c,
+            vec![Change::Rebuilt {
+                from_fp: 2,
+                robot: 7,
+                joined: true
+            }]
+        );
+        assert_eq!(f.members, vec![0, 1, 2, 3, 7]);
+        assert_eq!(f.current.shape.len(), 5);
+        assert_eq!(f.current.robot_of_fp[..3], [Some(0), Some(1), None]);
+        // Next to the FL: the rebuild starts at FP 1, the FL keeps FP 0.
+        let mut f = line_of_four();
+        f.step(100, 2.0, 0.02, request(0, 7, true, 0), &|_, _| vec![], &p);
+        assert_eq!(f.current.leader(), Some(0));
+        assert_eq!(f.current.robot_of_fp[1], None);
+        // A member asking to join, or a join before the formation set off: nothing.
+        let mut f = line_of_four();
+        assert!(f
+            .step(100, 2.0, 0.02, request(2, 3, true, 0), &|_, _| vec![], &p)
+            .is_empty());
+        let mut f = line_of_four();
+        f.set_off = false;
+        assert!(f
+            .step(100, 2.0, 0.02, request(2, 7, true, 0), &|_, _| vec![], &p)
             .is_empty());
     }
 }

@@ -14,7 +14,9 @@
 //! - [`wall_follow`]: wall following;
 //! - [`escape`]: escaping local minima;
 //! - [`leader`]: the formation leader's waypoint following;
+//! - [`rejoin`]: the FL slowing down while robots rejoin after a rebuild (not in the paper);
 //! - [`formation`]: the formation as every agent holds it (assignment, scale, morphs);
+//! - [`join`]: a robot added to a running formation;
 //! - [`agent`]: one control step, tying them together.
 
 pub mod adapter;
@@ -26,9 +28,11 @@ pub mod config;
 pub mod cost;
 pub mod escape;
 pub mod formation;
+pub mod join;
 pub mod leader;
 pub mod morphing;
 pub mod perception;
+pub mod rejoin;
 pub mod scaling;
 pub mod velocity;
 pub mod wall_follow;

@@ -57,6 +57,19 @@ pub struct Params {
     pub t_trap_s: f64,
     /// T_escape: forced escape time, s (10).
     pub t_escape_s: f64,
+    /// After a rebuild, until every follower is back within this of its FP, the FL slows the
+    /// formation down so that the robots that must change places catch up, m (0.05). Not in
+    /// the paper (Section IV leaves the speed alone).
+    pub rejoin_m: f64,
+    /// The FL's speed falls linearly from full, for a follower whose FP lies `rejoin_m` ahead
+    /// of it, to `rejoin_min_speed` times full at `rejoin_m + rejoin_span_m`, m (0.1).
+    pub rejoin_span_m: f64,
+    /// The least fraction of the formation's speed while it rejoins, unitless (0: the FL
+    /// waits).
+    pub rejoin_min_speed: f64,
+    /// The FL stops waiting this long after the rebuild, s (20): a robot that cannot rejoin
+    /// does not hold the formation for ever.
+    pub rejoin_max_s: f64,
 }
 
 impl Default for Params {
@@ -83,13 +96,17 @@ impl Default for Params {
             v_trap_mps: mm(5.0),
             t_trap_s: 1.5,
             t_escape_s: 10.0,
+            rejoin_m: mm(50.0),
+            rejoin_span_m: mm(100.0),
+            rejoin_min_speed: 0.0,
+            rejoin_max_s: 20.0,
         }
     }
 }
 
 impl Params {
     /// Every field with its name, for validation and for listing them in messages.
-    pub fn fields(&self) -> [(&'static str, f64); 21] {
+    pub fn fields(&self) -> [(&'static str, f64); 25] {
         [
             ("spacing_m", self.spacing_m),
             ("k_v_mps", self.k_v_mps),
@@ -112,6 +129,10 @@ impl Params {
             ("v_trap_mps", self.v_trap_mps),
             ("t_trap_s", self.t_trap_s),
             ("t_escape_s", self.t_escape_s),
+            ("rejoin_m", self.rejoin_m),
+            ("rejoin_span_m", self.rejoin_span_m),
+            ("rejoin_min_speed", self.rejoin_min_speed),
+            ("rejoin_max_s", self.rejoin_max_s),
         ]
     }
 }

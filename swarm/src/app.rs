@@ -66,9 +66,6 @@ fn run_command(args: RunArgs) -> i32 {
         Ok(s) => s,
         Err(e) => return user_error(&e.to_string()),
     };
-    if s.events.iter().any(|e| e.spawn.is_some()) {
-        return user_error("adding robots (--spawn, [[events]] spawn) is not available yet");
-    }
     let out_dir = args
         .out
         .clone()
@@ -85,7 +82,15 @@ fn run_command(args: RunArgs) -> i32 {
             println!("{}", summary(&outcome.report));
             println!("report:     {}", outcome.report_path.display());
             println!("trajectory: {}", outcome.svg_path.display());
-            0
+            // A process of the run that died on its own is a failure of the system, even
+            // though the report of what happened until then is written.
+            match &outcome.crashed {
+                Some(why) => {
+                    eprintln!("swarm: run failed: {why}; report.json has the run until then");
+                    1
+                }
+                None => 0,
+            }
         }
         Err(e) => {
             eprintln!("swarm: run failed: {e}");

@@ -3,7 +3,7 @@
 
 use glam::DVec2;
 use serde_json::{json, Map, Value};
-use shared_types::geometry::Obstacles;
+use shared_types::geometry::{Obstacles, Pose};
 use shared_types::msg::agent_to_launcher::{Status, MODE_ESCAPING, MODE_WALL_FOLLOWING, NONE};
 use shared_types::msg::world_to_observers::{
     RobotTruth, CONTACT_OBSTACLE, CONTACT_ROBOT, SLOT_ACTIVE, SLOT_EMPTY, SLOT_STOPPED,
@@ -87,6 +87,9 @@ pub struct Metrics {
     in_mode_s: Vec<[Option<f64>; 2]>,
     shape_now: Option<u8>,
     rebuilds_seen: u8,
+    /// Failures not yet recovered from: (index of the robot_failed event, time of the
+    /// failure, rebuilds seen by then).
+    recovering: Vec<(usize, f64, u8)>,
     shrinking: bool,
     pub fl: Option<usize>,
     /// Every robot's positions every few steps, m.
@@ -133,6 +136,7 @@ impl Metrics {
             in_mode_s: vec![],
             shape_now: None,
             rebuilds_seen: 0,
+            recovering: vec![],
             shrinking: false,
             fl: None,
             traces: vec![],
@@ -143,19 +147,52 @@ impl Metrics {
         }
     }
 
-    /// Robot `robot` failed at `t_s` (its agent was killed): the event, once.
+    /// Robot `robot` failed at `t_s` (its agent was killed, or stopped answering): the event,
+    /// once. Its `recovery_s` is filled in once the formation has rebuilt and every follower is
+    /// back within [`IN_PLACE_M`] of its FP: the time from the failure, s (null until then).
     pub fn record_failure(&mut self, robot: usize, t_s: f64, cause: &str) {
         if self.stopped.len() <= robot {
             self.stopped.resize(robot + 1, false);
         }
         if !self.stopped[robot] {
             self.stopped[robot] = true;
+            self.recovering
+                .push((self.events.len(), t_s, self.rebuilds_seen));
             self.events.push(event(
                 t_s,
                 "robot_failed",
-                json!({"robot": robot, "cause": cause}),
+                json!({"robot": robot, "cause": cause, "recovery_s": null}),
             ));
         }
+    }
+
+    /// Robot `robot` was added at `t_s` at `pose`: the event.
+    pub fn record_added(&mut self, robot: usize, t_s: f64, pose: Pose) {
+        self.events.push(event(
+            t_s,
+            "robot_added",
+            json!({"robot": robot, "pose": [pose.x, pose.y, pose.yaw]}),
+        ));
+    }
+
+    /// Fills in the recovery time of the failures that the formation has rebuilt after and
+    /// is back in place from.
+    fn note_recoveries(&mut self, t_s: f64, in_place: bool) {
+        if !in_place {
+            return;
+        }
+        let rebuilds = self.rebuilds_seen;
+        let events = &mut self.events;
+        self.recovering.retain(|&(k, failed_s, seen)| {
+            let done = rebuilds > seen;
+            if done {
+                events[k].detail.insert(
+                    "recovery_s".into(),
+                    json!(((t_s - failed_s) * 1e6).round() / 1e6),
+                );
+            }
+            !done
+        });
     }
 
     /// Mean FP deviation over followers and steps since the first assignment, m.
@@ -345,12 +382,7 @@ impl Metrics {
             .count();
         for (i, r) in robots.iter().enumerate() {
             if r.slot == SLOT_STOPPED && !self.stopped[i] {
-                self.stopped[i] = true;
-                self.events.push(event(
-                    t_s,
-                    "robot_failed",
-                    json!({"robot": i, "cause": "its agent stopped answering"}),
-                ));
+                self.record_failure(i, t_s, "its agent stopped answering");
             }
         }
         self.mean_now_m = if step_n > 0 {
@@ -365,6 +397,7 @@ impl Metrics {
         // shape at full scale.
         let in_place = all_assigned && all_in_place;
         let regenerated = in_place && start_shape_full;
+        self.note_recoveries(t_s, in_place);
 
         if let Some(seen) = self.last_obstacle_seen_s {
             if regenerated && t_s > seen && self.regeneration_time_s.is_none() {
@@ -452,8 +485,16 @@ impl Metrics {
         {
             if s.rebuilds > self.rebuilds_seen {
                 self.rebuilds_seen = s.rebuilds;
-                self.events
-                    .push(event(t_s, "rebuild", json!({"from_fp": s.rebuild_from_fp})));
+                let cause = if s.rebuild_joined != 0 {
+                    "joined"
+                } else {
+                    "failed"
+                };
+                self.events.push(event(
+                    t_s,
+                    "rebuild",
+                    json!({"from_fp": s.rebuild_from_fp, "robot": s.rebuild_robot, "cause": cause}),
+                ));
             }
         }
         // Shape and scale are the formation's: every agent holds the same; read the FL's.
@@ -488,6 +529,18 @@ impl Metrics {
                 json!({"to": "full", "scale": fl.scale}),
             ));
         }
+    }
+
+    /// The longest time from a failure to the formation back in place, s; `None` without
+    /// failures, or while one has not been recovered from.
+    pub fn recovery_time_s(&self) -> Option<f64> {
+        if !self.recovering.is_empty() {
+            return None;
+        }
+        self.events
+            .iter()
+            .filter_map(|e| e.detail.get("recovery_s").and_then(Value::as_f64))
+            .reduce(f64::max)
     }
 
     /// Simulated step length, s.

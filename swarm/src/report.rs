@@ -55,6 +55,7 @@ pub fn report(m: &Metrics, f: &RunFacts) -> Value {
         "collisions": m.collisions,
         "course_time_s": opt(m.arrived_s),
         "regeneration_time_s": opt(m.regeneration_time_s),
+        "recovery_time_s": opt(m.recovery_time_s()),
         "mean_fp_deviation_m": opt(m.mean_fp_deviation_m()),
         "max_fp_deviation_m": opt(m.max_fp_deviation_m),
         "min_robot_distance_m": opt(m.min_robot_distance_m),

@@ -69,6 +69,8 @@ impl From<LaunchError> for RunError {
 
 /// What a run produced.
 pub struct RunOutcome {
+    /// A process of the run that stopped on its own (not one the launcher killed), and how.
+    pub crashed: Option<String>,
     pub report: serde_json::Value,
     pub report_path: PathBuf,
     pub svg_path: PathBuf,
@@ -109,6 +111,7 @@ pub fn run(s: &Scenario, opts: &RunOptions) -> Result<RunOutcome, RunError> {
     let control = run.control(&node)?.publisher_builder().create().port()?;
     let control_wake = run.cmd_event(&node)?.notifier_builder().create().port()?;
     let kills = s.kill_steps();
+    let spawns = s.spawn_steps();
     let mut children = Children::start(s, opts, &scenario_path)?;
     let mut metrics = Metrics::new(s);
     let bar = progress_bar(s, opts.progress);
@@ -128,6 +131,7 @@ pub fn run(s: &Scenario, opts: &RunOptions) -> Result<RunOutcome, RunError> {
     } else {
         None
     };
+    let mut crashed = None;
     let ended_by: String = 'run: loop {
         if termination_requested() {
             break "interrupted".into();
@@ -153,6 +157,16 @@ pub fn run(s: &Scenario, opts: &RunOptions) -> Result<RunOutcome, RunError> {
                 }
                 let _ = control.send_copy(Control { step: t.step });
                 let _ = control_wake.notify();
+            }
+            // A robot added at this step: world-sim has put it in the world and waits for
+            // its agent's hello.
+            for &(_, r, pose) in spawns.iter().filter(|(k, _, _)| *k == t.step) {
+                if let Err(e) = children.start_agent(opts, &scenario_path, r) {
+                    children.stop();
+                    bar.finish_and_clear();
+                    return Err(e);
+                }
+                metrics.record_added(r, t.t_s, pose);
             }
             pending.push_back(Box::new(*t));
             seen_any = true;
@@ -203,14 +217,15 @@ pub fn run(s: &Scenario, opts: &RunOptions) -> Result<RunOutcome, RunError> {
         }
         // Checked before this pass drained the buffers: whatever a child sent before it exited
         // has been taken.
-        if let Some(who) = exited {
+        if let Some((who, how)) = exited {
             if !seen_any {
                 children.stop();
                 bar.finish_and_clear();
                 return Err(RunError::Process(format!(
-                    "{who} exited before the run started"
+                    "{who} exited before the run started ({how})"
                 )));
             }
+            crashed = Some(format!("{who} exited during the run ({how})"));
             break format!("{who} exited");
         }
         if !seen_any && started.elapsed() > STARTUP_LIMIT {
@@ -254,6 +269,7 @@ pub fn run(s: &Scenario, opts: &RunOptions) -> Result<RunOutcome, RunError> {
     std::fs::write(&svg_path, trajectory_svg(s, &metrics))
         .map_err(|e| RunError::Io(format!("cannot write {}: {e}", svg_path.display())))?;
     Ok(RunOutcome {
+        crashed,
         report: rep,
         report_path,
         svg_path,
@@ -318,14 +334,18 @@ struct Children {
     procs: Vec<(String, Child)>,
 }
 
+fn common_args(opts: &RunOptions, scenario_path: &Path) -> [String; 4] {
+    [
+        "--run-id".to_string(),
+        opts.run_id.clone(),
+        "--scenario".into(),
+        scenario_path.display().to_string(),
+    ]
+}
+
 impl Children {
     fn start(s: &Scenario, opts: &RunOptions, scenario_path: &Path) -> Result<Self, RunError> {
-        let common = [
-            "--run-id".to_string(),
-            opts.run_id.clone(),
-            "--scenario".into(),
-            scenario_path.display().to_string(),
-        ];
+        let common = common_args(opts, scenario_path);
         let mut list = vec![
             ("world-sim".to_string(), "world-sim", vec![]),
             ("tracker-emulator".into(), "tracker-emulator", vec![]),
@@ -351,6 +371,20 @@ impl Children {
         Ok(me)
     }
 
+    /// Starts the agent of robot `robot`, added to the running world.
+    fn start_agent(
+        &mut self,
+        opts: &RunOptions,
+        scenario_path: &Path,
+        robot: usize,
+    ) -> Result<(), RunError> {
+        let mut args: Vec<String> = common_args(opts, scenario_path).into();
+        args.extend(["--robot".to_string(), robot.to_string()]);
+        let child = launch::spawn(&opts.bin_dir, "robot-agent", &args)?;
+        self.procs.push((format!("robot-agent {robot}"), child));
+        Ok(())
+    }
+
     /// Kills robot `robot`'s agent with SIGKILL, as a robot whose computer died, and reaps it.
     fn kill_agent(&mut self, robot: usize) {
         let name = format!("robot-agent {robot}");
@@ -361,11 +395,13 @@ impl Children {
         }
     }
 
-    /// The first process that has exited on its own, if any.
-    fn exited(&mut self) -> Option<String> {
-        self.procs
-            .iter_mut()
-            .find_map(|(n, c)| (!matches!(c.try_wait(), Ok(None))).then(|| n.clone()))
+    /// The first process that has exited on its own, if any, and how.
+    fn exited(&mut self) -> Option<(String, String)> {
+        self.procs.iter_mut().find_map(|(n, c)| match c.try_wait() {
+            Ok(None) => None,
+            Ok(Some(status)) => Some((n.clone(), status.to_string())),
+            Err(e) => Some((n.clone(), e.to_string())),
+        })
     }
 
     fn stop(&mut self) {

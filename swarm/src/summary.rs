@@ -52,6 +52,15 @@ pub fn summary(r: &Value) -> String {
             num(&r["min_obstacle_clearance_m"], "m")
         ),
     ];
+    let failures = r["events"].as_array().map_or(0, |e| {
+        e.iter().filter(|e| e["kind"] == "robot_failed").count()
+    });
+    if failures > 0 {
+        lines.push(format!(
+            "  robots failed: {failures}   back in place after: {}",
+            num(&r["recovery_time_s"], "s")
+        ));
+    }
     let events = r["events"].as_array().map_or(0, Vec::len);
     lines.push(format!("  events: {events}"));
     lines.join("\n")

@@ -109,6 +109,7 @@ pub fn run(args: &ChildArgs) -> Result<(), WorldError> {
     let cmd_event = run.cmd_event(&node)?.listener_builder().create().port()?;
     let control = run.control(&node)?.subscriber_builder().create().port()?;
     let kills = s.kill_steps();
+    let spawns = s.spawn_steps();
     let mut scans = Vec::with_capacity(run.agents);
     let mut wakes = Vec::with_capacity(run.agents);
     let mut cmds_in = Vec::with_capacity(run.agents);
@@ -165,9 +166,10 @@ pub fn run(args: &ChildArgs) -> Result<(), WorldError> {
         Duration::from_secs_f64(s.step_deadline_s.max(s.dt_s))
     };
     let dt = Duration::from_secs_f64(s.dt_s);
-    let mut cmds = vec![(0.0, 0.0); n];
-    let mut answered = vec![false; n];
-    let mut last_heard = vec![Instant::now(); n];
+    let cap = run.agents;
+    let mut cmds = vec![(0.0, 0.0); cap];
+    let mut answered = vec![false; cap];
+    let mut last_heard = vec![Instant::now(); cap];
     let mut scan_buf = vec![f32::INFINITY; laser.beams];
     let clock0 = Instant::now();
     let max_steps = s.max_steps() + 1;
@@ -175,6 +177,20 @@ pub fn run(args: &ChildArgs) -> Result<(), WorldError> {
     for k in 0..=max_steps {
         let t_s = k as f64 * s.dt_s;
         let end = k == max_steps;
+        // A robot added at this step is in the world from this step's truth on, which tells
+        // the launcher to start its agent; in lockstep the step then waits for its hello.
+        let added: Vec<usize> = spawns
+            .iter()
+            .filter(|(ks, i, _)| *ks == k && *i < cap)
+            .map(|&(_, i, pose)| {
+                // Robots are added in the order Scenario::spawn_steps numbers them.
+                let j = world.add_robot(pose);
+                debug_assert_eq!(i, j);
+                last_heard[j] = Instant::now();
+                j
+            })
+            .collect();
+        let n = world.robots.len();
         publish_truth(&truth_pub, &world, k, t_s, end);
         let _ = truth_event.notify();
         if end {
@@ -203,6 +219,14 @@ pub fn run(args: &ChildArgs) -> Result<(), WorldError> {
                 .for_each(|&r| world.stop_robot(r));
             if lockstep && !wait_for_control(&control, &cmd_event, k) {
                 return Ok(());
+            }
+        }
+        if lockstep && !added.is_empty() {
+            match wait_for_hello(&cmds_in, &cmd_event, &added) {
+                Hello::Ready => {}
+                Hello::Stop => return Ok(()),
+                // Its agent never started: the robot stands in the world, stopped.
+                Hello::Silent(silent) => silent.into_iter().for_each(|i| world.stop_robot(i)),
             }
         }
         for i in 0..n {
@@ -276,6 +300,48 @@ pub fn run(args: &ChildArgs) -> Result<(), WorldError> {
         step(&mut world, &params, &cmds);
     }
     Ok(())
+}
+
+/// How waiting for a new agent's hello ended.
+enum Hello {
+    Ready,
+    Stop,
+    /// These agents did not say hello within [`STARTUP_LIMIT`].
+    Silent(Vec<usize>),
+}
+
+/// Waits for the hello of the agents of robots `added`, started by the launcher.
+fn wait_for_hello(
+    cmds: &[Subscriber<Svc, Cmd, ()>],
+    wake: &Listener<Svc>,
+    added: &[usize],
+) -> Hello {
+    let since = Instant::now();
+    let mut ready = vec![false; added.len()];
+    loop {
+        for (k, &i) in added.iter().enumerate() {
+            while let Ok(Some(c)) = cmds[i].receive() {
+                ready[k] |= c.step == READY_STEP;
+            }
+        }
+        if ready.iter().all(|&r| r) {
+            return Hello::Ready;
+        }
+        if termination_requested() {
+            return Hello::Stop;
+        }
+        if since.elapsed() > STARTUP_LIMIT {
+            return Hello::Silent(
+                added
+                    .iter()
+                    .zip(&ready)
+                    .filter(|(_, r)| !**r)
+                    .map(|(i, _)| *i)
+                    .collect(),
+            );
+        }
+        let _ = wake.timed_wait(|_| {}, POLL);
+    }
 }
 
 /// Waits until the launcher says the events of step `k` are done; false on a stop request.

@@ -50,8 +50,13 @@ pub const FLAG_LEADER: u32 = 1 << 0;
 pub const FLAG_OBSTACLE_IN_SCAN: u32 = 1 << 1;
 /// The sender sees an obstacle within R_avoid (consider morphing).
 pub const FLAG_OBSTACLE_IN_AVOID: u32 = 1 << 2;
-/// The sender asks for a rebuild from FP `rebuild_from_fp`.
+/// The sender asks for a rebuild from FP `rebuild_from_fp`: robot `rebuild_robot` failed.
 pub const FLAG_REBUILD: u32 = 1 << 3;
+/// The sender, robot `rebuild_robot`, is new and asks to join by a rebuild from FP
+/// `rebuild_from_fp` (its nearest neighbour's).
+pub const FLAG_JOIN: u32 = 1 << 4;
+/// The sender is evaluating shapes for a morph (a newcomer waits until none is).
+pub const FLAG_EVALUATING: u32 = 1 << 5;
 
 /// Broadcast by every agent every step; also its heartbeat.
 #[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend)]
@@ -59,10 +64,23 @@ pub const FLAG_REBUILD: u32 = 1 << 3;
 pub struct Flags {
     pub step: u64,
     pub robot: u16,
-    pub _pad: u16,
+    /// With [`FLAG_REBUILD`] or [`FLAG_JOIN`]: the robot that failed, or joins.
+    pub rebuild_robot: u16,
     pub bits: u32,
     pub epoch: u32,
     pub rebuild_from_fp: u32,
+    /// The sender's distance from its FP as it sees it, m (0 as the FL; negative without an
+    /// FP).
+    pub d_error_m: f32,
+    /// How far its FP lies ahead of the sender along the formation's heading, m (0 if it is
+    /// level or behind, as the FL, or without an FP).
+    pub lag_m: f32,
+    /// The sender's FP (`NONE` = u16::MAX without one), and the formation's shape code and
+    /// scale as the sender holds them: what a newcomer learns the formation from.
+    pub fp: u16,
+    pub shape: u8,
+    pub _pad: u8,
+    pub scale: f32,
     /// With [`FLAG_LEADER`]: the formation's heading, rad, and speed, m/s.
     pub heading_rad: f64,
     pub speed_mps: f64,
@@ -70,4 +88,4 @@ pub struct Flags {
 
 const _: () = assert!(core::mem::size_of::<BidEntry>() == 8);
 const _: () = assert!(core::mem::size_of::<Bids>() == 16 + 8 * MAX_BID_ENTRIES);
-const _: () = assert!(core::mem::size_of::<Flags>() == 40);
+const _: () = assert!(core::mem::size_of::<Flags>() == 56);

@@ -37,6 +37,10 @@ pub struct Status {
     /// Rebuilds of the formation so far, and the FP the last one started from ([`NONE`]).
     pub rebuilds: u8,
     pub rebuild_from_fp: u16,
+    /// The robot the last rebuild was for ([`NONE`]), and 1 if it joined, 0 if it failed.
+    pub rebuild_robot: u16,
+    pub rebuild_joined: u8,
+    pub _pad: u8,
     /// The constraint to each LL: the FP's offset from it, formation frame, current scale, m.
     pub offsets_m: [[f64; 2]; 2],
     /// Current scale of the constraints (K_scale_min to 1).
@@ -63,6 +67,9 @@ impl Default for Status {
             sees_obstacle: 0,
             rebuilds: 0,
             rebuild_from_fp: NONE,
+            rebuild_robot: NONE,
+            rebuild_joined: 0,
+            _pad: 0,
             offsets_m: [[0.0; 2]; 2],
             scale: 1.0,
             d_error_m: 0.0,

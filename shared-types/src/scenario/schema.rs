@@ -338,6 +338,28 @@ impl Scenario {
         k
     }
 
+    /// The robots the events add: (step, robot index, pose), in the order they join. They
+    /// are numbered after the robots at the start, in the order of their times (then of the
+    /// events).
+    pub fn spawn_steps(&self) -> Vec<(u64, usize, Pose)> {
+        let mut due: Vec<(u64, usize, Pose)> = self
+            .events
+            .iter()
+            .enumerate()
+            .filter_map(|(j, e)| {
+                e.spawn.map(|p| {
+                    let step = (e.at_s / self.dt_s).round() as u64;
+                    (step, j, Pose::new(p[0], p[1], p[2]))
+                })
+            })
+            .collect();
+        due.sort_by_key(|&(k, j, _)| (k, j));
+        due.into_iter()
+            .enumerate()
+            .map(|(n, (k, _, p))| (k, self.robots.len() + n, p))
+            .collect()
+    }
+
     /// Steps in `duration_s`.
     pub fn max_steps(&self) -> u64 {
         (self.duration_s / self.dt_s).ceil() as u64

@@ -288,6 +288,13 @@ fn validate_params(s: &Scenario) -> R {
         ));
     }
     in_range(
+        "params.rejoin_min_speed",
+        p.rejoin_min_speed,
+        0.0,
+        1.0,
+        "a fraction of the formation's speed in [0, 1]",
+    )?;
+    in_range(
         "params.k_scale",
         p.k_scale,
         0.5,
