@@ -631,12 +631,17 @@ impl Agent {
         let Some(fp) = a.fp_of(me) else {
             let f = &self.formation;
             let waited = self.steps_without_fp >= CARRY_WITHOUT_FP_AFTER_STEPS;
-            if !(f.set_off && f.members.contains(&me) && waited) {
+            if !(f.set_off && f.members.contains(&me) && (waited || self.last_fp.is_none())) {
                 return None;
             }
             status.mode = MODE_UNASSIGNED;
             let beta = self.beta(own);
-            let to_fp = self.carried_fp(own, beta)?;
+            let to_fp = match self.last_fp {
+                Some(_) => self.carried_fp(own, beta)?,
+                // A newcomer that never had a FP: towards its nearest member until it sees
+                // the LLs of an open FP.
+                None => body_to_formation(self.towards_nearest_member(own)?, beta),
+            };
             return Some(self.vc_avc(to_fp, beta));
         };
         status.fp = fp as u16;
@@ -682,6 +687,23 @@ impl Agent {
         status.d_error_m = err.d_error_m();
         self.lag_m = err.e_forward_m().max(0.0);
         Some(self.vc_avc(to_fp, beta))
+    }
+
+    /// A point one spacing short of the nearest other member, as the camera sees them, in
+    /// this robot's body frame, m.
+    fn towards_nearest_member(&self, own: Pose) -> Option<DVec2> {
+        let me = self.cfg.robot;
+        let rel = self
+            .formation
+            .members
+            .iter()
+            .filter(|&&r| r != me)
+            .filter_map(|&r| self.markers.get(r).copied().flatten())
+            .map(|m| own.to_body(m.p() - own.p()))
+            .min_by(|a, b| a.length().total_cmp(&b.length()))?;
+        let d = rel.length();
+        let keep = self.cfg.params.spacing_m * self.formation.scale;
+        Some(rel * ((d - keep).max(0.0) / d.max(1e-9)))
     }
 
     /// Where the FP was when an LL was last in sight, carried along with the formation's

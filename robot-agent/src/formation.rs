@@ -584,13 +584,7 @@ mod rebuild_tests {
 
     #[test]
     fn a_rebuild_request_rebuilds_once_from_that_fp() {
-        let mut f =
-            Formation::new(ShapeKind::Line, vec![ShapeKind::Line], 0.36, 0.611, 1).expecting(4);
-        f.current = Assignment::with_leader(ShapeKind::Line, 0.36, 4, 0);
-        f.current.robot_of_fp = vec![Some(0), Some(1), Some(2), Some(3)];
-        f.current.phase = Phase::Done;
-        f.members = vec![0, 1, 2, 3];
-        f.set_off = true;
+        let mut f = line_of_four();
         let heard = Heard {
             rebuild: Some(Request {
                 from_fp: 2,

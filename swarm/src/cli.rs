@@ -45,7 +45,7 @@ pub struct RunArgs {
     #[arg(long, value_name = "ROBOT@SECONDS")]
     pub kill: Vec<String>,
     /// Add a robot at pose X,Y,YAW at simulated time SECONDS (repeatable).
-    #[arg(long, value_name = "X,Y,YAW@SECONDS")]
+    #[arg(long, value_name = "X,Y,YAW@SECONDS", allow_hyphen_values = true)]
     pub spawn: Vec<String>,
     /// No progress bar.
     #[arg(long)]

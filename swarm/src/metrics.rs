@@ -92,8 +92,10 @@ pub struct Metrics {
     recovering: Vec<(usize, f64, u8)>,
     shrinking: bool,
     pub fl: Option<usize>,
-    /// Every robot's positions every few steps, m.
+    /// Every robot's positions every few steps, m, from step `trace_from_step` of each on (a
+    /// robot added during the run starts late).
     pub traces: Vec<Vec<DVec2>>,
+    pub trace_from_step: Vec<u64>,
     /// The formation at regular moments.
     pub snapshots: Vec<Snapshot>,
     snapshot_every_steps: u64,
@@ -140,6 +142,7 @@ impl Metrics {
             shrinking: false,
             fl: None,
             traces: vec![],
+            trace_from_step: vec![],
             snapshots: vec![],
             snapshot_every_steps,
             mean_now_m: 0.0,
@@ -241,6 +244,7 @@ impl Metrics {
         let n = robots.len();
         if self.traces.len() < n {
             self.traces.resize(n, vec![]);
+            self.trace_from_step.resize(n, 0);
             self.lost.resize(n, false);
             self.stopped.resize(n.max(self.stopped.len()), false);
             self.in_mode_s.resize(n, [None; 2]);
@@ -288,6 +292,9 @@ impl Metrics {
                     Some(self.min_obstacle_clearance_m.map_or(c, |m| m.min(c)));
             }
             if step.is_multiple_of(TRACE_EVERY) {
+                if self.traces[i].is_empty() {
+                    self.trace_from_step[i] = step;
+                }
                 self.traces[i].push(pos[i]);
             }
         }

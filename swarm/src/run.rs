@@ -136,6 +136,13 @@ pub fn run(s: &Scenario, opts: &RunOptions) -> Result<RunOutcome, RunError> {
         if termination_requested() {
             break "interrupted".into();
         }
+        // An agent that dies on its own is a robot that failed: the run goes on (world-sim
+        // stops the robot at its deadline, the others rebuild). Any other process ends it.
+        while let Some(r) = children.exited_agent() {
+            let (robot, how) = r;
+            let t_s = metrics.sim_time_s;
+            metrics.record_failure(robot, t_s, &format!("its agent exited ({how})"));
+        }
         let exited = children.exited();
         if truth_event.timed_wait(|_| {}, POLL).is_err() {
             break "interrupted".into();
@@ -393,6 +400,20 @@ impl Children {
             let _ = c.kill();
             let _ = c.wait();
         }
+    }
+
+    /// An agent that has exited on its own (reaped and forgotten): its robot, and how.
+    fn exited_agent(&mut self) -> Option<(usize, String)> {
+        let k = self.procs.iter_mut().position(|(n, c)| {
+            n.starts_with("robot-agent ") && !matches!(c.try_wait(), Ok(None))
+        })?;
+        let (name, mut c) = self.procs.remove(k);
+        let how = c.wait().map_or_else(|e| e.to_string(), |s| s.to_string());
+        let robot = name
+            .trim_start_matches("robot-agent ")
+            .parse()
+            .unwrap_or(usize::MAX);
+        Some((robot, how))
     }
 
     /// The first process that has exited on its own, if any, and how.

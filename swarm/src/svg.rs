@@ -198,12 +198,17 @@ pub fn trajectory_svg(s: &Scenario, m: &Metrics) -> String {
         let Some(trace) = robot.and_then(|r| m.traces.get(r)) else {
             continue;
         };
-        let k = ((e.t_s / m.dt_s()) as usize / crate::metrics::TRACE_EVERY as usize)
-            .min(trace.len().saturating_sub(1));
+        let from = robot
+            .and_then(|r| m.trace_from_step.get(r))
+            .copied()
+            .unwrap_or(0);
+        let step = ((e.t_s / m.dt_s()).round() as u64).saturating_sub(from);
+        let k = ((step / crate::metrics::TRACE_EVERY) as usize).min(trace.len().saturating_sub(1));
         let Some(&p) = trace.get(k) else { continue };
         let colour = match e.kind {
             "collision" => "#e00",
             "broken" | "robot_failed" => "#f80",
+            "robot_added" | "rebuild" => "#080",
             "morphed" | "scaled" => "#808",
             _ => "#06c",
         };

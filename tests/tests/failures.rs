@@ -1,6 +1,6 @@
 //! Failure and recovery (Section IV, issue 4): `--kill ROBOT@SECONDS` SIGKILLs that robot's
-//! agent at that simulated time; the others notice its silence and rebuild, and nothing of
-//! the run is left behind.
+//! agent at that simulated time and the others notice its silence and rebuild; `--spawn`
+//! adds a robot, which joins by a rebuild; nothing of the run is left behind.
 
 use serde_json::Value;
 use swarm_tests::{leftovers, processes_with, run_report};
@@ -35,6 +35,25 @@ fn last_assignment(r: &Value) -> serde_json::Map<String, Value> {
         .as_object()
         .expect("fp_of_robot")
         .clone()
+}
+
+/// The robot (not one of `except`) nearest to `to` at 20 s, by the true poses of the run's
+/// trace.csv in `out`.
+fn nearest_at_20_s(out: &std::path::Path, to: (f64, f64), except: &[&str]) -> u64 {
+    let trace = std::fs::read_to_string(out.join("trace.csv")).expect("trace.csv");
+    trace
+        .lines()
+        .skip(1)
+        .filter_map(|l| {
+            let c: Vec<&str> = l.split(',').collect();
+            (c[0] == "20.00" && !except.contains(&c[1])).then(|| {
+                let (x, y): (f64, f64) = (c[2].parse().unwrap(), c[3].parse().unwrap());
+                (c[1].parse::<u64>().unwrap(), (x - to.0).hypot(y - to.1))
+            })
+        })
+        .min_by(|a, b| a.1.total_cmp(&b.1))
+        .expect("poses at 20 s")
+        .0
 }
 
 fn assert_completed_without_collision(r: &Value, what: &str) {
@@ -89,20 +108,7 @@ fn the_fl_killed_the_robot_nearest_the_destination_leads_the_rebuilt_formation()
     assert_eq!(rebuild[0]["from_fp"], 0);
     assert!(rebuild[0]["t_s"].as_f64().unwrap() - 20.0 <= 1.0);
     // The nearest to the destination (3.626, 1.020) when the FL died, from the true poses.
-    let trace = std::fs::read_to_string(out.join("trace.csv")).expect("trace.csv");
-    let nearest = trace
-        .lines()
-        .skip(1)
-        .filter_map(|l| {
-            let c: Vec<&str> = l.split(',').collect();
-            (c[0] == "20.00" && c[1] != "0").then(|| {
-                let (x, y): (f64, f64) = (c[2].parse().unwrap(), c[3].parse().unwrap());
-                (c[1].parse::<u64>().unwrap(), (x - 3.626).hypot(y - 1.020))
-            })
-        })
-        .min_by(|a, b| a.1.total_cmp(&b.1))
-        .expect("poses at 20 s")
-        .0;
+    let nearest = nearest_at_20_s(&out, (3.626, 1.020), &["0"]);
     assert_eq!(r["formation_leader"], nearest);
     let fps = last_assignment(&r);
     assert_eq!(fps.len(), 4);
@@ -141,4 +147,33 @@ fn a_follower_killed_in_the_middle_of_the_funnel_course() {
         assert_eq!(events(&r, "rebuild").len(), 1, "{tag}");
         assert_eq!(last_assignment(&r).len(), 2, "{tag}");
     }
+}
+
+#[test]
+fn a_robot_added_at_20_s_joins_from_its_nearest_neighbours_fp() {
+    let (r, out) = run_clean(
+        "scenarios/open-5.toml",
+        "spawn",
+        &["--spawn", "0.6,0.5,0@20", "--trace"],
+    );
+    assert_completed_without_collision(&r, "robot added");
+    let added = events(&r, "robot_added");
+    assert_eq!(added.len(), 1);
+    assert_eq!(added[0]["robot"], 5);
+    assert_eq!(added[0]["t_s"].as_f64(), Some(20.0));
+    // Its nearest neighbour when it appeared, from the true poses (in open-5 robot r holds
+    // FP r until the join); the FL is never the one rebuilt from.
+    let nearest = nearest_at_20_s(&out, (0.6, 0.5), &["0", "5"]);
+    let rebuild = events(&r, "rebuild");
+    assert_eq!(rebuild.len(), 1);
+    assert_eq!(rebuild[0]["cause"], "joined");
+    assert_eq!(rebuild[0]["robot"], 5);
+    assert_eq!(rebuild[0]["from_fp"], nearest);
+    assert!(rebuild[0]["t_s"].as_f64().unwrap() - 20.0 <= 1.0);
+    // The FL stays the FL; six robots in the last shape.
+    assert_eq!(r["formation_leader"], 0);
+    let fps = last_assignment(&r);
+    assert_eq!(fps.len(), 6, "{fps:?}");
+    assert_eq!(fps["0"], 0);
+    assert!(fps.contains_key("5"));
 }

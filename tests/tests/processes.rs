@@ -27,6 +27,15 @@ fn start_realtime_run(id: &str, out: &std::path::Path) -> Child {
         .unwrap()
 }
 
+/// Checks that no process or iceoryx2 resource of run `id` is left; its report.
+fn nothing_left_but_the_report(id: &str, out: &std::path::Path) -> serde_json::Value {
+    let left = processes_with(id);
+    assert!(left.is_empty(), "processes left: {left:?}");
+    let left = leftovers(id);
+    assert!(left.is_empty(), "iceoryx2 resources left: {left:?}");
+    serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap()
+}
+
 fn interrupted_realtime_run(signal: i32, tag: &str) {
     let (id, out) = unique(tag);
     let child = start_realtime_run(&id, &out);
@@ -68,12 +77,7 @@ fn interrupted_realtime_run(signal: i32, tag: &str) {
         "{}",
         String::from_utf8_lossy(&o.stderr)
     );
-    let left = processes_with(&id);
-    assert!(left.is_empty(), "processes left: {left:?}");
-    let left = leftovers(&id);
-    assert!(left.is_empty(), "iceoryx2 resources left: {left:?}");
-    let report: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap();
+    let report = nothing_left_but_the_report(&id, &out);
     assert_eq!(report["mode"], "realtime");
     assert_eq!(report["ended_by"], "interrupted");
     assert!(report["sim_time_s"].as_f64().unwrap() > 1.0);
@@ -121,4 +125,44 @@ fn a_run_after_a_sigkilled_launcher_starts_cleanly() {
         "the killed run's resources were not cleaned up: {:?}",
         leftovers(&id)
     );
+}
+
+/// SIGKILLs the run's `victim` process once the run is going; the launcher must stop every
+/// other process, write the report and exit 1 naming what died.
+fn run_losing(victim: &str, tag: &str) {
+    let (id, out) = unique(tag);
+    let child = start_realtime_run(&id, &out);
+    let start = Instant::now();
+    while processes_with(&id).len() < 6 && start.elapsed() < Duration::from_secs(60) {
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    std::thread::sleep(Duration::from_secs(1));
+    let pid = processes_with(&id)
+        .into_iter()
+        .find(|(_, n)| n == victim)
+        .unwrap_or_else(|| panic!("no {victim} process"))
+        .0;
+    unsafe {
+        libc::kill(pid as i32, libc::SIGKILL);
+    }
+    let o = wait_with_watchdog(child, Duration::from_secs(30));
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{stderr}");
+    assert!(
+        stderr.contains(&format!("{victim} exited during the run")),
+        "{stderr}"
+    );
+    let report = nothing_left_but_the_report(&id, &out);
+    assert_eq!(report["ended_by"], format!("{victim} exited"));
+    assert!(report["sim_time_s"].as_f64().unwrap() > 0.5);
+}
+
+#[test]
+fn a_dead_world_sim_ends_the_run_with_its_report() {
+    run_losing("world-sim", "world-dies");
+}
+
+#[test]
+fn a_dead_tracker_ends_the_run_with_its_report() {
+    run_losing("tracker-emulator", "tracker-dies");
 }
