@@ -1,11 +1,14 @@
 //! What each command does, and its exit status: 0 for a run that executed (whatever its
 //! outcome), 2 for bad input, 1 for a failure of the system.
 
-use crate::cli::{parse_kill, parse_spawn, Cli, Command, RunArgs};
+use crate::cli::{parse_kill, parse_spawn, Cli, Command, RunArgs, SweepArgs};
 use crate::run::{new_run_id, run, RunOptions};
 use crate::summary::summary;
+use crate::sweep::{sweep, Plan};
+use crate::sweep_table::table;
 use clap::Parser;
 use shared_types::scenario::{self, EventSpec, Scenario, ScenarioError, BUILTIN_FUNNEL};
+use shared_types::shape::ShapeKind;
 use std::io::IsTerminal;
 use std::path::PathBuf;
 
@@ -22,7 +25,134 @@ pub fn main() -> i32 {
             Err(e) => user_error(&e.to_string()),
         },
         Command::Run(args) => run_command(args),
+        Command::Sweep(args) => sweep_command(args),
     }
+}
+
+/// The plan of `swarm sweep`, every value and shape checked first: a bad one is a user error
+/// before any trial runs.
+fn sweep_plan(args: &SweepArgs) -> Result<Plan, String> {
+    if args.trials == 0 {
+        return Err("--trials 0 is not allowed: must be at least 1".into());
+    }
+    if args.values.iter().any(|v| v.trim().is_empty()) {
+        return Err("--values: an empty value is not allowed (e.g. --values 0.24,0.22)".into());
+    }
+    for s in &args.shapes {
+        if ShapeKind::from_name(s).is_none() {
+            return Err(format!(
+                "--shapes: `{s}` is not allowed: must be line, equilateral or right"
+            ));
+        }
+    }
+    if args.jobs == Some(0) {
+        return Err("--jobs 0 is not allowed: must be at least 1".into());
+    }
+    let load = |extra: Vec<String>| {
+        let mut o = args.set.clone();
+        o.extend(extra);
+        match &args.scenario {
+            Some(p) => scenario::load(p, &o),
+            None => scenario::parse(BUILTIN_FUNNEL, &o),
+        }
+        .and_then(|s| scenario::validate(&s).map(|_| s))
+    };
+    let base = load(vec![]).map_err(|e| e.to_string())?;
+    for v in &args.values {
+        for s in &args.shapes {
+            load(vec![
+                format!("{}={v}", args.param),
+                format!("formation.shape={s}"),
+            ])
+            .map_err(|e| format!("--param {} --values {v}: {e}", args.param))?;
+        }
+    }
+    let last = args.param.rsplit('.').next().unwrap_or(&args.param);
+    let scenario = match &args.scenario {
+        Some(p) => Some(std::fs::canonicalize(p).map_err(|e| format!("{}: {e}", p.display()))?),
+        None => None,
+    };
+    Ok(Plan {
+        scenario,
+        name: base.name.clone(),
+        param: args.param.clone(),
+        values: args.values.iter().map(|v| v.trim().to_string()).collect(),
+        shapes: args.shapes.clone(),
+        trials: args.trials,
+        sets: args.set.clone(),
+        out_dir: args.out.clone().unwrap_or_else(|| {
+            PathBuf::from("swarm-out").join(format!("sweep-{}-{last}", base.name))
+        }),
+        jobs: args
+            .jobs
+            .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get())),
+        progress: !args.quiet && std::io::stderr().is_terminal(),
+        bin_dir: crate::launch::bin_dir(),
+        run_prefix: args.run_id.clone().unwrap_or_else(new_run_id),
+    })
+}
+
+fn sweep_command(args: SweepArgs) -> i32 {
+    let plan = match sweep_plan(&args) {
+        Ok(p) => p,
+        Err(e) => return user_error(&e),
+    };
+    // Catch SIGINT/SIGTERM from here on: Ctrl-C stops the trials and keeps what finished.
+    let _ = shared_types::process::termination_requested();
+    match sweep(&plan) {
+        Ok(out) => {
+            let rows = table(&plan.values, &plan.shapes, &out.outcomes);
+            println!("{}", sweep_summary(&plan, &rows, out.wall_time_s));
+            println!("sweep.json: {}", out.json_path.display());
+            println!("sweep.csv:  {}", out.csv_path.display());
+            println!("sweep.svg:  {}", out.svg_path.display());
+            if out.interrupted {
+                eprintln!(
+                    "swarm: sweep interrupted: {} trials finished and kept in sweep.json",
+                    out.outcomes.len()
+                );
+                130
+            } else {
+                0
+            }
+        }
+        Err(e) => {
+            eprintln!("swarm: sweep failed: {e}");
+            1
+        }
+    }
+}
+
+/// The table a sweep prints: successes over trials per value and shape.
+fn sweep_summary(plan: &Plan, rows: &[crate::sweep_table::Row], wall_time_s: f64) -> String {
+    let mut lines = vec![format!(
+        "{} sweep of {} ({} trials per point, {} at a time): {:.0} s of wall time",
+        plan.name, plan.param, plan.trials, plan.jobs, wall_time_s
+    )];
+    let mut header = format!("{:>10}", "value");
+    for s in &plan.shapes {
+        header.push_str(&format!(" {s:>14}"));
+    }
+    lines.push(header);
+    for v in &plan.values {
+        let mut line = format!("{v:>10}");
+        for s in &plan.shapes {
+            let cell =
+                rows.iter()
+                    .find(|r| &r.value == v && &r.shape == s)
+                    .map_or("-".to_string(), |r| {
+                        let e = if r.errors > 0 {
+                            format!(" ({} err)", r.errors)
+                        } else {
+                            String::new()
+                        };
+                        format!("{}/{}{e}", r.successes, r.trials)
+                    });
+            line.push_str(&format!(" {cell:>14}"));
+        }
+        lines.push(line);
+    }
+    lines.join("\n")
 }
 
 fn user_error(msg: &str) -> i32 {

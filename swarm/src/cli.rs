@@ -7,7 +7,7 @@ use std::path::PathBuf;
 #[command(
     name = "swarm",
     version,
-    about = "Leader-follower formations of robot-agent processes over iceoryx2: run, check."
+    about = "Leader-follower formations of robot-agent processes over iceoryx2: run, sweep, check."
 )]
 pub struct Cli {
     #[command(subcommand)]
@@ -18,6 +18,9 @@ pub struct Cli {
 pub enum Command {
     /// Run a scenario (default: the built-in funnel) and write report.json and trajectory.svg.
     Run(RunArgs),
+    /// Run N trials per value of one scenario key and per starting shape; write sweep.json,
+    /// sweep.csv and sweep.svg (success rate against the value).
+    Sweep(SweepArgs),
     /// Check a scenario file and print what it describes.
     Check {
         /// The scenario file (TOML).
@@ -26,6 +29,50 @@ pub enum Command {
         #[arg(long = "set", value_name = "KEY=VALUE")]
         set: Vec<String>,
     },
+}
+
+#[derive(clap::Args, Debug)]
+pub struct SweepArgs {
+    /// The scenario file (TOML); the built-in funnel if none.
+    pub scenario: Option<PathBuf>,
+    /// The scenario key to sweep, e.g. obstacles.0.funnel.path_width_m.
+    #[arg(long, value_name = "KEY")]
+    pub param: String,
+    /// Its values, e.g. 0.24,0.22,0.20.
+    #[arg(
+        long,
+        value_name = "A,B,C",
+        value_delimiter = ',',
+        required = true,
+        allow_hyphen_values = true
+    )]
+    pub values: Vec<String>,
+    /// Trials per value and shape (seeds 1..N).
+    #[arg(long, value_name = "N")]
+    pub trials: u32,
+    /// Starting shapes.
+    #[arg(
+        long,
+        value_name = "S,S",
+        value_delimiter = ',',
+        default_value = "line,equilateral,right"
+    )]
+    pub shapes: Vec<String>,
+    /// Output directory (default: swarm-out/sweep-<name>-<key>/).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Override another key in every trial (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
+    /// Trials at a time (default: the number of cores).
+    #[arg(long, value_name = "N")]
+    pub jobs: Option<usize>,
+    /// No progress bar.
+    #[arg(long)]
+    pub quiet: bool,
+    /// Prefix of the trials' run ids (default: made from the pid and time).
+    #[arg(long, hide = true)]
+    pub run_id: Option<String>,
 }
 
 #[derive(clap::Args, Debug)]

@@ -44,6 +44,16 @@ pub fn bin_dir() -> PathBuf {
 /// Starts `binary` from `dir` with `args`. The child gets SIGTERM if the launcher dies, so a
 /// launcher killed with SIGKILL leaves no process behind.
 pub fn spawn(dir: &Path, binary: &str, args: &[String]) -> Result<Child, LaunchError> {
+    spawn_logged(dir, binary, args, Stdio::inherit())
+}
+
+/// As [`spawn`], with the child's stderr going to `stderr` (a log file, say).
+pub fn spawn_logged(
+    dir: &Path,
+    binary: &str,
+    args: &[String],
+    stderr: Stdio,
+) -> Result<Child, LaunchError> {
     let path = dir.join(binary);
     if !path.is_file() {
         return Err(LaunchError::Missing(path));
@@ -52,7 +62,7 @@ pub fn spawn(dir: &Path, binary: &str, args: &[String]) -> Result<Child, LaunchE
     cmd.args(args)
         .stdin(Stdio::null())
         .stdout(Stdio::null())
-        .stderr(Stdio::inherit());
+        .stderr(stderr);
     #[cfg(target_os = "linux")]
     unsafe {
         use std::os::unix::process::CommandExt;

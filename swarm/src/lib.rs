@@ -9,3 +9,6 @@ pub mod report;
 pub mod run;
 pub mod summary;
 pub mod svg;
+pub mod sweep;
+pub mod sweep_svg;
+pub mod sweep_table;

@@ -104,9 +104,20 @@ pub fn run_report(scenario: &str, tag: &str, extra: &[&str]) -> (Value, String, 
 
 /// The iceoryx2 services and nodes of run `run_id` that still exist.
 pub fn leftovers(run_id: &str) -> Vec<String> {
+    leftovers_of(&format!("{run_id}/"))
+}
+
+/// The iceoryx2 services and nodes of every run whose id starts with `prefix` (the trials
+/// of a sweep).
+pub fn leftovers_of_runs(prefix: &str) -> Vec<String> {
+    leftovers_of(prefix)
+}
+
+/// Services named `swarm/<start>...` and nodes named `<start>...`.
+fn leftovers_of(start: &str) -> Vec<String> {
     shared_types::services::quiet_iceoryx2();
     let mut left = vec![];
-    let prefix = format!("swarm/{run_id}/");
+    let prefix = format!("swarm/{start}");
     let _ = Svc::list(Config::global_config(), |s| {
         let name = s.static_details.name().to_string();
         if name.starts_with(&prefix) {
@@ -120,7 +131,7 @@ pub fn leftovers(run_id: &str) -> Vec<String> {
             NodeState::Dead(v) => v.details().as_ref().map(|d| d.name().to_string()),
             NodeState::Inaccessible(_) | NodeState::Undefined(_) => None,
         };
-        if let Some(name) = name.filter(|n| n.starts_with(&format!("{run_id}/"))) {
+        if let Some(name) = name.filter(|n| n.starts_with(start)) {
             left.push(format!("node {name}"));
         }
         CallbackProgression::Continue
