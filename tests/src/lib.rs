@@ -102,6 +102,18 @@ pub fn run_report(scenario: &str, tag: &str, extra: &[&str]) -> (Value, String, 
     )
 }
 
+/// Starts `swarm ARGS` from the project root without waiting, stdout and stderr piped.
+pub fn start_swarm(args: &[&str]) -> std::process::Child {
+    std::process::Command::new(bin_dir().join("swarm"))
+        .args(args)
+        .current_dir(root())
+        .stdin(std::process::Stdio::null())
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("swarm starts")
+}
+
 /// The iceoryx2 services and nodes of run `run_id` that still exist.
 pub fn leftovers(run_id: &str) -> Vec<String> {
     leftovers_of(&format!("{run_id}/"))

@@ -1,30 +1,24 @@
 //! A realtime run is separate processes; SIGTERM or SIGINT to the launcher ends every child,
 //! leaves no iceoryx2 resource, and still writes the report.
 
-use std::process::{Child, Command, Stdio};
+use std::process::Child;
 use std::time::{Duration, Instant};
-use swarm_tests::{bin_dir, leftovers, processes_with, root, unique, wait_with_watchdog};
+use swarm_tests::{leftovers, processes_with, start_swarm, unique, wait_with_watchdog};
 
 /// Starts `swarm run scenarios/open.toml` in realtime under run id `id`, output in `out`.
 fn start_realtime_run(id: &str, out: &std::path::Path) -> Child {
-    Command::new(bin_dir().join("swarm"))
-        .args([
-            "run",
-            "scenarios/open.toml",
-            "--set",
-            "mode=realtime",
-            "--out",
-            &out.display().to_string(),
-            "--run-id",
-            id,
-            "--quiet",
-        ])
-        .current_dir(root())
-        .stdin(Stdio::null())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap()
+    let out = out.display().to_string();
+    start_swarm(&[
+        "run",
+        "scenarios/open.toml",
+        "--set",
+        "mode=realtime",
+        "--out",
+        &out,
+        "--run-id",
+        id,
+        "--quiet",
+    ])
 }
 
 /// Checks that no process or iceoryx2 resource of run `id` is left; its report.

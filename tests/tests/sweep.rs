@@ -2,10 +2,9 @@
 //! sweep.json and sweep.svg agree with the trials' own reports; Ctrl-C keeps what finished.
 
 use serde_json::Value;
-use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 use swarm_tests::{
-    bin_dir, leftovers_of_runs, processes_with, root, swarm, unique, wait_with_watchdog,
+    leftovers_of_runs, processes_with, start_swarm, swarm, unique, wait_with_watchdog,
 };
 
 fn read_json(p: &std::path::Path) -> Value {
@@ -80,54 +79,24 @@ fn a_sweep_tables_the_trials_reports() {
 fn bad_sweep_input_is_a_user_error() {
     for (args, says) in [
         (
-            vec![
-                "--param",
-                "formation.speed_mps",
-                "--values",
-                "0.07",
-                "--trials",
-                "0",
-            ],
+            "--param formation.speed_mps --values 0.07 --trials 0",
             "--trials",
         ),
         (
-            vec![
-                "--param",
-                "formation.nonsense",
-                "--values",
-                "1",
-                "--trials",
-                "1",
-            ],
+            "--param formation.nonsense --values 1 --trials 1",
             "nonsense",
         ),
         (
-            vec![
-                "--param",
-                "formation.speed_mps",
-                "--values",
-                "fast",
-                "--trials",
-                "1",
-            ],
+            "--param formation.speed_mps --values fast --trials 1",
             "fast",
         ),
         (
-            vec![
-                "--param",
-                "formation.speed_mps",
-                "--values",
-                "0.07",
-                "--trials",
-                "1",
-                "--shapes",
-                "circle",
-            ],
+            "--param formation.speed_mps --values 0.07 --trials 1 --shapes circle",
             "circle",
         ),
     ] {
         let mut a = vec!["sweep"];
-        a.extend(args);
+        a.extend(args.split_whitespace());
         let o = swarm(&a, Duration::from_secs(60));
         let err = String::from_utf8_lossy(&o.stderr);
         assert_eq!(o.status.code(), Some(2), "{a:?}: {err}");
@@ -139,30 +108,24 @@ fn bad_sweep_input_is_a_user_error() {
 #[test]
 fn an_interrupted_sweep_keeps_the_finished_trials_and_leaves_nothing() {
     let (id, out) = unique("sweep-int");
-    let child = Command::new(bin_dir().join("swarm"))
-        .args([
-            "sweep",
-            "scenarios/open.toml",
-            "--param",
-            "formation.speed_mps",
-            "--values",
-            "0.07,0.08,0.09",
-            "--trials",
-            "20",
-            "--jobs",
-            "1",
-            "--out",
-            &out.display().to_string(),
-            "--run-id",
-            &id,
-            "--quiet",
-        ])
-        .current_dir(root())
-        .stdin(Stdio::null())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
+    let out_s = out.display().to_string();
+    let child = start_swarm(&[
+        "sweep",
+        "scenarios/open.toml",
+        "--param",
+        "formation.speed_mps",
+        "--values",
+        "0.07,0.08,0.09",
+        "--trials",
+        "20",
+        "--jobs",
+        "1",
+        "--out",
+        &out_s,
+        "--run-id",
+        &id,
+        "--quiet",
+    ]);
     // Once two trials are in sweep.json (a watchdog, not a time limit), Ctrl-C.
     let json = out.join("sweep.json");
     let start = Instant::now();
