@@ -18,6 +18,10 @@ pub struct ChildArgs {
     /// Robot index (robot-agent only).
     #[arg(long)]
     pub robot: Option<usize>,
+    /// world-sim only: write each step's sense-to-act time (from its first scan sent to the
+    /// last command received, ns) to this file, one line a step (`swarm bench`).
+    #[arg(long, hide = true)]
+    pub step_times: Option<PathBuf>,
 }
 
 impl ChildArgs {

@@ -26,6 +26,73 @@ pub fn main() -> i32 {
         },
         Command::Run(args) => run_command(args),
         Command::Sweep(args) => sweep_command(args),
+        Command::Bench {
+            agents,
+            out,
+            rounds,
+            loop_duration_s,
+            run_id,
+        } => bench_command(agents, out, rounds, loop_duration_s, run_id),
+        Command::BenchEcho {
+            transport,
+            wait,
+            id,
+        } => match crate::bench::transport::echo(transport, wait, &id) {
+            Ok(()) => 0,
+            Err(e) => {
+                eprintln!("swarm bench-echo: {e}");
+                1
+            }
+        },
+    }
+}
+
+fn bench_command(
+    agents: Vec<usize>,
+    out: Option<PathBuf>,
+    rounds: usize,
+    loop_duration_s: f64,
+    run_id: Option<String>,
+) -> i32 {
+    if agents.is_empty()
+        || agents
+            .iter()
+            .any(|&n| n == 0 || n > shared_types::MAX_ROBOTS)
+    {
+        return user_error(&format!(
+            "--agents {agents:?} is not allowed: each from 1 to {}",
+            shared_types::MAX_ROBOTS
+        ));
+    }
+    if rounds < 100 {
+        return user_error(&format!(
+            "--rounds {rounds} is not allowed: must be at least 100"
+        ));
+    }
+    if !(loop_duration_s.is_finite() && (2.0..=600.0).contains(&loop_duration_s)) {
+        return user_error(&format!(
+            "--loop-duration-s {loop_duration_s} is not allowed: must be 2 to 600"
+        ));
+    }
+    let plan = crate::bench::BenchPlan {
+        agents,
+        out_dir: out.unwrap_or_else(|| crate::bench::default_out().to_path_buf()),
+        bin_dir: crate::launch::bin_dir(),
+        rounds,
+        loop_duration_s,
+        run_prefix: run_id.unwrap_or_else(new_run_id),
+    };
+    let say = |m: &str| eprintln!("bench: {m}");
+    match crate::bench::bench(&plan, &say) {
+        Ok(doc) => {
+            println!("{}", crate::bench::table(&doc));
+            println!("bench.json: {}", plan.out_dir.join("bench.json").display());
+            0
+        }
+        Err(e) => {
+            eprintln!("swarm: bench failed: {e}");
+            1
+        }
     }
 }
 
@@ -206,6 +273,7 @@ fn run_command(args: RunArgs) -> i32 {
         bin_dir: crate::launch::bin_dir(),
         run_id: args.run_id.clone().unwrap_or_else(new_run_id),
         trace: args.trace,
+        step_times: None,
     };
     match run(&s, &opts) {
         Ok(outcome) => {

@@ -21,6 +21,35 @@ pub enum Command {
     /// Run N trials per value of one scenario key and per starting shape; write sweep.json,
     /// sweep.csv and sweep.svg (success rate against the value).
     Sweep(SweepArgs),
+    /// Measure the transport's latency and the control loop's speed, latency and memory at
+    /// each agent count; write bench.json and print a table.
+    Bench {
+        /// Agent counts of the control-loop runs.
+        #[arg(long, value_delimiter = ',', default_value = "3,16,64")]
+        agents: Vec<usize>,
+        /// Output directory (default: swarm-out/bench/).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Round trips per transport and wait.
+        #[arg(long, default_value_t = 20000)]
+        rounds: usize,
+        /// Simulated seconds of each control-loop run.
+        #[arg(long, default_value_t = 20.0)]
+        loop_duration_s: f64,
+        /// Prefix of every run id of the bench (default: made from the pid and time).
+        #[arg(long, hide = true)]
+        run_id: Option<String>,
+    },
+    /// The echo end of `swarm bench`'s transport measurements (internal).
+    #[command(hide = true)]
+    BenchEcho {
+        #[arg(long, value_enum)]
+        transport: crate::bench::transport::Transport,
+        #[arg(long, value_enum)]
+        wait: crate::bench::transport::Wait,
+        #[arg(long)]
+        id: String,
+    },
     /// Check a scenario file and print what it describes.
     Check {
         /// The scenario file (TOML).

@@ -92,6 +92,22 @@ pub fn signal(child: &Child, signal: i32) {
     }
 }
 
+/// Waits up to `grace` for a child to end by itself, then SIGKILLs it; reaps it.
+pub fn wait_or_kill(
+    child: &mut Child,
+    grace: Duration,
+) -> std::io::Result<std::process::ExitStatus> {
+    let until = Instant::now() + grace;
+    while Instant::now() < until {
+        if let Some(s) = child.try_wait()? {
+            return Ok(s);
+        }
+        std::thread::sleep(Duration::from_millis(2));
+    }
+    let _ = child.kill();
+    child.wait()
+}
+
 /// Asks every child to stop (SIGTERM), gives them `grace` to do so, then SIGKILLs the rest;
 /// reaps them all, so none is left as a zombie.
 pub fn stop_all(children: &mut [Child], grace: Duration) {

@@ -2,6 +2,7 @@
 //! `world/truth` and the agents' status, and writes the reports.
 
 pub mod app;
+pub mod bench;
 pub mod cli;
 pub mod launch;
 pub mod metrics;

@@ -31,6 +31,8 @@ pub struct RunOptions {
     pub run_id: String,
     /// Also write trace.csv: every robot's pose and state at every step.
     pub trace: bool,
+    /// Have world-sim write each step's sense-to-act time there (`swarm bench`).
+    pub step_times: Option<PathBuf>,
 }
 
 /// A failure of the system (exit status 1), not of the formation.
@@ -69,6 +71,8 @@ impl From<LaunchError> for RunError {
 
 /// What a run produced.
 pub struct RunOutcome {
+    /// Each process's peak resident memory (VmHWM) at the end of the run: (name, bytes).
+    pub peak_rss: Vec<(String, u64)>,
     /// A process of the run that stopped on its own (not one the launcher killed), and how.
     pub crashed: Option<String>,
     pub report: serde_json::Value,
@@ -244,6 +248,7 @@ pub fn run(s: &Scenario, opts: &RunOptions) -> Result<RunOutcome, RunError> {
             )));
         }
     };
+    let peak_rss = children.peak_rss();
     children.stop();
     bar.finish_and_clear();
     drop(statuses);
@@ -276,6 +281,7 @@ pub fn run(s: &Scenario, opts: &RunOptions) -> Result<RunOutcome, RunError> {
     std::fs::write(&svg_path, trajectory_svg(s, &metrics))
         .map_err(|e| RunError::Io(format!("cannot write {}: {e}", svg_path.display())))?;
     Ok(RunOutcome {
+        peak_rss,
         crashed,
         report: rep,
         report_path,
@@ -353,8 +359,12 @@ fn common_args(opts: &RunOptions, scenario_path: &Path) -> [String; 4] {
 impl Children {
     fn start(s: &Scenario, opts: &RunOptions, scenario_path: &Path) -> Result<Self, RunError> {
         let common = common_args(opts, scenario_path);
+        let world_extra = match &opts.step_times {
+            Some(p) => vec!["--step-times".to_string(), p.display().to_string()],
+            None => vec![],
+        };
         let mut list = vec![
-            ("world-sim".to_string(), "world-sim", vec![]),
+            ("world-sim".to_string(), "world-sim", world_extra),
             ("tracker-emulator".into(), "tracker-emulator", vec![]),
         ];
         for i in 0..s.robot_count() {
@@ -400,6 +410,24 @@ impl Children {
             let _ = c.kill();
             let _ = c.wait();
         }
+    }
+
+    /// Each running process's peak resident memory, from /proc (Linux), bytes.
+    fn peak_rss(&self) -> Vec<(String, u64)> {
+        self.procs
+            .iter()
+            .filter_map(|(n, c)| {
+                let status = std::fs::read_to_string(format!("/proc/{}/status", c.id())).ok()?;
+                let kb: u64 = status
+                    .lines()
+                    .find(|l| l.starts_with("VmHWM:"))?
+                    .split_whitespace()
+                    .nth(1)?
+                    .parse()
+                    .ok()?;
+                Some((n.clone(), kb * 1024))
+            })
+            .collect()
     }
 
     /// An agent that has exited on its own (reaped and forgotten): its robot, and how.

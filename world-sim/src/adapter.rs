@@ -173,6 +173,7 @@ pub fn run(args: &ChildArgs) -> Result<(), WorldError> {
     let mut scan_buf = vec![f32::INFINITY; laser.beams];
     let clock0 = Instant::now();
     let max_steps = s.max_steps() + 1;
+    let mut step_ns = StepTimes::new(args.step_times.clone(), max_steps as usize, clock0);
 
     for k in 0..=max_steps {
         let t_s = k as f64 * s.dt_s;
@@ -229,6 +230,7 @@ pub fn run(args: &ChildArgs) -> Result<(), WorldError> {
                 Hello::Silent(silent) => silent.into_iter().for_each(|i| world.stop_robot(i)),
             }
         }
+        let sensed = Instant::now();
         for i in 0..n {
             if world.robots[i].slot != SLOT_ACTIVE {
                 continue;
@@ -275,6 +277,7 @@ pub fn run(args: &ChildArgs) -> Result<(), WorldError> {
             let active = |i: &usize| world.robots[*i].slot == SLOT_ACTIVE;
             if lockstep {
                 if (0..n).filter(active).all(|i| answered[i]) {
+                    step_ns.push(sensed.elapsed());
                     break;
                 }
                 let waited = step_start.elapsed();
@@ -300,6 +303,44 @@ pub fn run(args: &ChildArgs) -> Result<(), WorldError> {
         step(&mut world, &params, &cmds);
     }
     Ok(())
+}
+
+/// Each step's sense-to-act time, written to a file when world-sim ends, however it ends
+/// (`swarm bench`; the launcher stops a run with SIGTERM).
+struct StepTimes {
+    path: Option<std::path::PathBuf>,
+    ns: Vec<u64>,
+    since: Instant,
+}
+
+impl StepTimes {
+    fn new(path: Option<std::path::PathBuf>, steps: usize, since: Instant) -> Self {
+        let cap = if path.is_some() { steps + 1 } else { 0 };
+        Self {
+            path,
+            ns: Vec::with_capacity(cap),
+            since,
+        }
+    }
+
+    fn push(&mut self, d: Duration) {
+        if self.path.is_some() {
+            self.ns.push(d.as_nanos() as u64);
+        }
+    }
+}
+
+impl Drop for StepTimes {
+    fn drop(&mut self) {
+        if let Some(path) = &self.path {
+            let mut text: String = self.ns.iter().map(|t| format!("{t}\n")).collect();
+            text.push_str(&format!(
+                "# loop_s {}\n",
+                self.since.elapsed().as_secs_f64()
+            ));
+            let _ = std::fs::write(path, text);
+        }
+    }
 }
 
 /// How waiting for a new agent's hello ended.

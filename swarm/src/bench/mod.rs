@@ -1,0 +1,156 @@
+//! `swarm bench`: the transport's latency, the control loop's sense-to-act time, speed and
+//! memory at each agent count; bench.json and a table.
+
+pub mod control_loop;
+pub mod transport;
+
+use serde_json::{json, Value};
+use std::path::{Path, PathBuf};
+use transport::{Transport, Wait};
+
+/// Percentiles of a set of times, ns.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Percentiles {
+    pub p50: u64,
+    pub p99: u64,
+    pub p999: u64,
+}
+
+impl Percentiles {
+    /// Nearest-rank percentiles of `ns` (sorted in place); zeros for none.
+    pub fn of(ns: &mut [u64]) -> Self {
+        if ns.is_empty() {
+            return Self::default();
+        }
+        ns.sort_unstable();
+        let at = |q: f64| ns[(((ns.len() as f64) * q).ceil() as usize).clamp(1, ns.len()) - 1];
+        Self {
+            p50: at(0.50),
+            p99: at(0.99),
+            p999: at(0.999),
+        }
+    }
+}
+
+/// What to measure.
+pub struct BenchPlan {
+    pub agents: Vec<usize>,
+    pub out_dir: PathBuf,
+    pub bin_dir: PathBuf,
+    /// Round trips per transport and wait.
+    pub rounds: usize,
+    /// Simulated seconds of each loop run.
+    pub loop_duration_s: f64,
+    /// Every run id of the bench starts with this.
+    pub run_prefix: String,
+}
+
+/// Runs every measurement, writes bench.json, returns it.
+pub fn bench(plan: &BenchPlan, say: &dyn Fn(&str)) -> Result<Value, String> {
+    std::fs::create_dir_all(&plan.out_dir)
+        .map_err(|e| format!("cannot create {}: {e}", plan.out_dir.display()))?;
+    let mut transport = vec![];
+    for t in [
+        Transport::ScanService,
+        Transport::Iceoryx2Raw,
+        Transport::UnixDatagram,
+    ] {
+        for w in [Wait::Polling, Wait::Blocking] {
+            say(&format!("transport {} {}", t.name(), w.name()));
+            let id = format!("{}-{}-{}", plan.run_prefix, t.name(), w.name());
+            let p = transport::measure(&plan.bin_dir, &id, t, w, plan.rounds)?;
+            transport.push(json!({
+                "name": t.name(),
+                "wait": w.name(),
+                "payload_bytes": transport::PAYLOAD_BYTES,
+                "rounds": plan.rounds,
+                "one_way_ns": {"p50": p.p50, "p99": p.p99, "p999": p.p999},
+            }));
+        }
+    }
+    let mut loops = vec![];
+    for &n in &plan.agents {
+        say(&format!("control loop with {n} agents"));
+        let id = format!("{}-loop-{n}", plan.run_prefix);
+        let r = control_loop::measure(&plan.bin_dir, &plan.out_dir, &id, n, plan.loop_duration_s)?;
+        loops.push(json!({
+            "agents": r.agents,
+            "steps": r.steps,
+            "sense_to_act_ns": {"p50": r.sense_to_act.p50, "p99": r.sense_to_act.p99},
+            "unix_datagram_sense_to_act_ns": {"p50": r.unix_datagram.p50, "p99": r.unix_datagram.p99},
+            "realtime_factor": (r.realtime_factor * 10.0).round() / 10.0,
+            "agent_rss_bytes": r.agent_rss_bytes,
+        }));
+    }
+    let doc = json!({
+        "machine": crate::sweep::machine(),
+        "build": if cfg!(debug_assertions) { "debug" } else { "release" },
+        "transport": transport,
+        "loop": loops,
+    });
+    let path = plan.out_dir.join("bench.json");
+    std::fs::write(
+        &path,
+        serde_json::to_string_pretty(&doc).expect("JSON") + "\n",
+    )
+    .map_err(|e| format!("cannot write {}: {e}", path.display()))?;
+    Ok(doc)
+}
+
+fn us(ns: &Value) -> String {
+    ns.as_u64()
+        .map_or("-".into(), |v| format!("{:.1}", v as f64 / 1000.0))
+}
+
+/// The table `swarm bench` prints.
+pub fn table(doc: &Value) -> String {
+    let mut out = vec!["transport (one way, us)        p50      p99     p999".to_string()];
+    for t in doc["transport"].as_array().into_iter().flatten() {
+        let l = &t["one_way_ns"];
+        out.push(format!(
+            "  {:<14} {:<9} {:>8} {:>8} {:>8}",
+            t["name"].as_str().unwrap_or("?"),
+            t["wait"].as_str().unwrap_or("?"),
+            us(&l["p50"]),
+            us(&l["p99"]),
+            us(&l["p999"])
+        ));
+    }
+    out.push(
+        "control loop       sense-to-act us (p50 / p99)   unix datagram (p50 / p99)   x real time   agent RSS"
+            .into(),
+    );
+    for l in doc["loop"].as_array().into_iter().flatten() {
+        out.push(format!(
+            "  {:>3} agents       {:>8} / {:<8}             {:>8} / {:<8}      {:>8}   {:>6.1} MB",
+            l["agents"],
+            us(&l["sense_to_act_ns"]["p50"]),
+            us(&l["sense_to_act_ns"]["p99"]),
+            us(&l["unix_datagram_sense_to_act_ns"]["p50"]),
+            us(&l["unix_datagram_sense_to_act_ns"]["p99"]),
+            l["realtime_factor"],
+            l["agent_rss_bytes"].as_f64().unwrap_or(0.0) / 1e6
+        ));
+    }
+    out.join("\n")
+}
+
+/// Where bench.json goes by default.
+pub fn default_out() -> &'static Path {
+    Path::new("swarm-out/bench")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn nearest_rank_percentiles() {
+        let mut v: Vec<u64> = (1..=1000).rev().collect();
+        let p = Percentiles::of(&mut v);
+        assert_eq!((p.p50, p.p99, p.p999), (500, 990, 999));
+        assert_eq!(Percentiles::of(&mut []), Percentiles::default());
+        let mut one = [7];
+        assert_eq!(Percentiles::of(&mut one).p999, 7);
+    }
+}

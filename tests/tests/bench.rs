@@ -1,0 +1,76 @@
+//! `swarm bench` (issue 6): bench.json has what the contract says, with figures that make
+//! sense (no wall-clock limits: the machine is shared), and nothing of its runs is left.
+
+use std::time::Duration;
+use swarm_tests::{leftovers_of_runs, root, swarm, unique};
+
+#[test]
+fn bench_writes_every_transport_and_loop_figure() {
+    let (id, out) = unique("bench");
+    let out_s = out.display().to_string();
+    let o = swarm(
+        &[
+            "bench",
+            "--agents",
+            "3",
+            "--rounds",
+            "300",
+            "--loop-duration-s",
+            "3",
+            "--out",
+            &out_s,
+            "--run-id",
+            &id,
+        ],
+        Duration::from_secs(600),
+    );
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let text = std::fs::read_to_string(out.join("bench.json")).expect("bench.json");
+    let doc: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let schema: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(root().join("tests/contract/bench.schema.json")).unwrap(),
+    )
+    .unwrap();
+    let v = jsonschema::validator_for(&schema).unwrap();
+    assert!(v.is_valid(&doc), "bench.json against the schema: {doc:#}");
+    let t = doc["transport"].as_array().unwrap();
+    assert_eq!(t.len(), 6, "three transports, two waits");
+    for name in ["scan-service", "iceoryx2-raw", "unix-datagram"] {
+        for wait in ["polling", "blocking"] {
+            let e = t
+                .iter()
+                .find(|e| e["name"] == name && e["wait"] == wait)
+                .unwrap_or_else(|| panic!("{name} {wait}"));
+            assert_eq!(e["payload_bytes"], 40 + 4 * 360);
+            let l = &e["one_way_ns"];
+            let (a, b, c) = (
+                l["p50"].as_u64().unwrap(),
+                l["p99"].as_u64().unwrap(),
+                l["p999"].as_u64().unwrap(),
+            );
+            assert!(0 < a && a <= b && b <= c, "{name} {wait}: {l}");
+        }
+    }
+    let l = &doc["loop"].as_array().unwrap()[0];
+    assert_eq!(l["agents"], 3);
+    assert!(l["realtime_factor"].as_f64().unwrap() > 0.0);
+    assert!(l["agent_rss_bytes"].as_u64().unwrap() > 1_000_000, "{l}");
+    let s = &l["sense_to_act_ns"];
+    assert!(0 < s["p50"].as_u64().unwrap() && s["p50"].as_u64() <= s["p99"].as_u64());
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        stdout.contains("scan-service") && stdout.contains("3 agents"),
+        "{stdout}"
+    );
+    assert!(
+        leftovers_of_runs(&id).is_empty(),
+        "{:?}",
+        leftovers_of_runs(&id)
+    );
+    let socks: Vec<_> = std::fs::read_dir(std::env::temp_dir())
+        .unwrap()
+        .flatten()
+        .filter(|e| e.file_name().to_string_lossy().contains(&id))
+        .collect();
+    assert!(socks.is_empty(), "socket files left: {socks:?}");
+}
