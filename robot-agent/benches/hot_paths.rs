@@ -1,0 +1,110 @@
+//! One agent step and one assignment round (`cargo bench -p robot-agent`).
+
+use criterion::{black_box, criterion_group, criterion_main, Criterion};
+use robot_agent::agent::{Agent, Inputs};
+use robot_agent::assignment::{Assignment, Bid};
+use robot_agent::config::AgentConfig;
+use robot_agent::perception::ScanView;
+use shared_types::geometry::Pose;
+use shared_types::msg::agent_to_agent::Flags;
+use shared_types::scenario::{parse, BUILTIN_FUNNEL};
+use shared_types::shape::ShapeKind;
+
+/// A follower's step in the open part of the funnel: a wall 0.3 m to its left, its two
+/// companions in sight, their flags heard, after the formation has been assigned.
+fn agent_step(c: &mut Criterion) {
+    let s = parse(BUILTIN_FUNNEL, &[]).unwrap();
+    let poses: Vec<Pose> = s.robots.iter().map(|r| r.pose()).collect();
+    let markers: Vec<Option<Pose>> = poses.iter().copied().map(Some).collect();
+    let mut ranges = [f32::INFINITY; 360];
+    for r in ranges.iter_mut().skip(240).take(60) {
+        *r = 0.3;
+    }
+    let scan = ScanView {
+        angle_min_rad: -core::f64::consts::PI,
+        angle_increment_rad: core::f64::consts::TAU / 360.0,
+        ranges_m: &ranges,
+    };
+    let mut agents: Vec<Agent> = (0..3)
+        .map(|i| Agent::new(AgentConfig::from_scenario(&s, i)))
+        .collect();
+    // Let the three elect and assign, as in a run.
+    let mut bids = vec![];
+    let mut flags: Vec<Flags> = vec![];
+    for k in 0..20u64 {
+        let mut out_bids = vec![];
+        let mut out_flags = vec![];
+        for a in agents.iter_mut() {
+            let o = a.step(&Inputs {
+                step: k,
+                t_s: k as f64 * 0.02,
+                scan,
+                markers: &markers,
+                bids: &bids,
+                flags: &flags,
+            });
+            out_bids.extend(o.bids);
+            out_flags.push(o.flags);
+        }
+        bids = out_bids;
+        flags = out_flags;
+    }
+    let mut a = agents[1].clone();
+    assert!(
+        a.assignment().fp_of(1).is_some(),
+        "the bench steps an assigned follower"
+    );
+    let mut k = 20u64;
+    c.bench_function("agent step: follower, 3 robots, a wall", |b| {
+        b.iter(|| {
+            k += 1;
+            let o = a.step(&Inputs {
+                step: k,
+                t_s: k as f64 * 0.02,
+                scan,
+                markers: &markers,
+                bids: &bids,
+                flags: &flags,
+            });
+            black_box(o.v_mps);
+        })
+    });
+}
+
+/// Assigning 64 robots to an equilateral lattice: the election, then rounds until done.
+fn assignment(c: &mut Criterion) {
+    let n = 64;
+    c.bench_function("assignment: 64 robots, every round", |b| {
+        b.iter(|| {
+            let mut a = Assignment::new(ShapeKind::Equilateral, 0.36);
+            let fl: Vec<Bid> = (0..n)
+                .map(|r| Bid {
+                    robot: r,
+                    shape: ShapeKind::Equilateral,
+                    fp: 0,
+                    cost_m: r as f64,
+                })
+                .collect();
+            a.resolve(&fl);
+            while !a.open_fps().is_empty() {
+                let open = a.open_fps();
+                let bids: Vec<Bid> = (0..n)
+                    .filter(|&r| a.fp_of(r).is_none())
+                    .flat_map(|r| {
+                        open.iter().map(move |&fp| Bid {
+                            robot: r,
+                            shape: ShapeKind::Equilateral,
+                            fp,
+                            cost_m: ((r * 7 + fp * 13) % 29) as f64 * 0.01,
+                        })
+                    })
+                    .collect();
+                a.resolve(&bids);
+            }
+            black_box(a.total_cost_m());
+        })
+    });
+}
+
+criterion_group!(benches, agent_step, assignment);
+criterion_main!(benches);
