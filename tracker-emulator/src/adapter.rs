@@ -2,6 +2,7 @@
 //! the camera delivered as of that step on `tracker/markers`, and wakes every agent.
 
 use crate::camera::Camera;
+use shared_types::scenario::Mode;
 use shared_types::geometry::Pose;
 use shared_types::msg::tracker_to_agent::{Marker, Markers};
 use shared_types::msg::world_to_observers::{Truth, SLOT_EMPTY};
@@ -24,6 +25,7 @@ pub fn run(args: &ChildArgs) -> Result<(), OpenError> {
         .map(|i| run.wake(&node, i)?.notifier_builder().create().port())
         .collect::<Result<Vec<_>, _>>()?;
 
+    let lockstep = scenario.mode == Mode::Lockstep;
     let mut camera = Camera::new(scenario.tracker.clone(), scenario.seed);
     let mut poses: Vec<Option<Pose>> = Vec::with_capacity(run.agents);
     loop {
@@ -72,8 +74,15 @@ pub fn run(args: &ChildArgs) -> Result<(), OpenError> {
             if out.send().is_err() {
                 continue;
             }
-            for w in wakes.iter().take(n) {
-                let _ = w.notify();
+            // In lockstep an agent needs the markers of step k - 1 only once the scan of step k
+            // is out, which comes after the truth of step k. If that truth is not here yet, no
+            // agent can be waiting for these markers: they will be there when it looks, and
+            // waking every agent for them would only take the cores from the step.
+            let late = !lockstep || t.step == 0 || truth.has_samples().unwrap_or(true);
+            if late {
+                for w in wakes.iter().take(n) {
+                    let _ = w.notify();
+                }
             }
         }
     }
