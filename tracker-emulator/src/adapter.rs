@@ -2,11 +2,11 @@
 //! the camera delivered as of that step on `tracker/markers`, and wakes every agent.
 
 use crate::camera::Camera;
-use shared_types::scenario::Mode;
 use shared_types::geometry::Pose;
 use shared_types::msg::tracker_to_agent::{Marker, Markers};
 use shared_types::msg::world_to_observers::{Truth, SLOT_EMPTY};
 use shared_types::process::{termination_requested, ChildArgs};
+use shared_types::scenario::Mode;
 use shared_types::services::{create_node, OpenError, PortResult, Run};
 use std::time::Duration;
 
