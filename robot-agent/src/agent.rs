@@ -472,6 +472,30 @@ impl Agent {
                         cost_m: d as f32,
                     });
                 }
+                Phase::Assigning if a.global && a.fp_of(me).is_none() => {
+                    // After the FL failed: a bid for every follower FP, the distance to its
+                    // ideal place from the new FL as the camera shows it.
+                    let Some(fl) = a
+                        .leader()
+                        .and_then(|r| self.markers.get(r).copied().flatten())
+                    else {
+                        continue;
+                    };
+                    let heading = self.motion.map_or(fl.yaw, |m| m.heading_rad);
+                    for fp in a.open_fps() {
+                        let ideal = a.shape.ideal_m[fp] * self.formation.scale;
+                        let at = fl.p() + DVec2::from_angle(heading).rotate(ideal);
+                        let d = own.p().distance(at);
+                        if d.is_finite() {
+                            out.push(BidEntry {
+                                fp: fp as u16,
+                                shape: code,
+                                _pad: 0,
+                                cost_m: d as f32,
+                            });
+                        }
+                    }
+                }
                 Phase::Assigning if a.fp_of(me).is_none() => {
                     for fp in a.open_fps() {
                         let errors = self.errors_to(a, fp, own, seen);

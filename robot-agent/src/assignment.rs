@@ -55,6 +55,10 @@ pub struct Assignment {
     pub phase: Phase,
     /// Rounds in a row in which nothing could be assigned.
     pub stalled_rounds: u32,
+    /// After the election, every follower FP at once, by distance to its ideal position from
+    /// the FL, solved for the smallest largest distance (a rebuild after the FL failed; see
+    /// [`Assignment::resolve`]).
+    pub global: bool,
 }
 
 /// The lowest bid (ties to the lower robot index) among robots that `eligible` allows;
@@ -80,6 +84,7 @@ impl Assignment {
             cost_of_fp: vec![],
             phase: Phase::ElectLeader,
             stalled_rounds: 0,
+            global: false,
         }
     }
 
@@ -123,7 +128,10 @@ impl Assignment {
                 }
                 a
             }
-            _ => Self::new(self.kind, self.spacing_m),
+            _ => Self {
+                global: left <= MAX_GLOBAL_FPS + 1,
+                ..Self::new(self.kind, self.spacing_m)
+            },
         }
     }
 
@@ -137,6 +145,9 @@ impl Assignment {
         match self.phase {
             Phase::ElectLeader => vec![0],
             Phase::Done => vec![],
+            Phase::Assigning if self.global => (0..self.shape.len())
+                .filter(|&fp| self.robot_of_fp[fp].is_none())
+                .collect(),
             Phase::Assigning => {
                 let assigned = |fp: usize| self.robot_of_fp[fp].is_some();
                 let mut open = Vec::new();
@@ -196,9 +207,12 @@ impl Assignment {
                 let mut robots: Vec<usize> = fl_bids.iter().map(|b| b.0).collect();
                 robots.sort_unstable();
                 robots.dedup();
+                let global = self.global;
                 *self = Self::with_leader(self.kind, self.spacing_m, robots.len(), fl);
+                self.global = global;
                 true
             }
+            Phase::Assigning if self.global => self.resolve_global(bids),
             Phase::Assigning => {
                 let mut any = false;
                 for fp in self.open_fps() {
@@ -223,6 +237,73 @@ impl Assignment {
                 any
             }
         }
+    }
+
+    /// Every open FP at once from bids for all of them: the assignment whose largest cost is
+    /// smallest (the robot that has furthest to go decides how long the rebuild takes), found
+    /// as the lowest cost threshold under which every open FP can have its own robot; under
+    /// it, FPs in order take the cheapest robot that still leaves a full matching. Only robots
+    /// that bid for every open FP take part; if they are too few, the round waits.
+    fn resolve_global(&mut self, bids: &[Bid]) -> bool {
+        let open = self.open_fps();
+        let mut robots: Vec<usize> = bids
+            .iter()
+            .filter(|b| b.shape == self.kind && !self.robot_of_fp.contains(&Some(b.robot)))
+            .map(|b| b.robot)
+            .collect();
+        robots.sort_unstable();
+        robots.dedup();
+        let cost = |r: usize, fp: usize| {
+            bids.iter()
+                .filter(|b| {
+                    b.shape == self.kind && b.robot == r && b.fp == fp && !b.cost_m.is_nan()
+                })
+                .map(|b| b.cost_m)
+                .next()
+        };
+        robots.retain(|&r| open.iter().all(|&fp| cost(r, fp).is_some()));
+        if robots.len() < open.len() || open.is_empty() {
+            self.stalled_rounds += 1;
+            return false;
+        }
+        let c: Vec<Vec<f64>> = open
+            .iter()
+            .map(|&fp| {
+                robots
+                    .iter()
+                    .map(|&r| cost(r, fp).unwrap_or(f64::INFINITY))
+                    .collect()
+            })
+            .collect();
+        let mut levels: Vec<f64> = c.iter().flatten().copied().collect();
+        levels.sort_by(f64::total_cmp);
+        levels.dedup();
+        // The lowest threshold with a full matching (levels ascending; the top always works).
+        let Some(&t) = levels
+            .iter()
+            .find(|&&t| full_matching(&c, t, &[]).is_some())
+        else {
+            self.stalled_rounds += 1;
+            return false;
+        };
+        let mut fixed: Vec<(usize, usize)> = vec![];
+        for i in 0..open.len() {
+            let mut order: Vec<usize> = (0..robots.len()).filter(|&j| c[i][j] <= t).collect();
+            order.sort_by(|&a, &b| c[i][a].total_cmp(&c[i][b]).then(robots[a].cmp(&robots[b])));
+            let pick = order.into_iter().find(|&j| {
+                let mut trial = fixed.clone();
+                trial.push((i, j));
+                full_matching(&c, t, &trial).is_some()
+            });
+            let Some(j) = pick else { return false };
+            fixed.push((i, j));
+        }
+        for (i, j) in fixed {
+            self.robot_of_fp[open[i]] = Some(robots[j]);
+            self.cost_of_fp[open[i]] = c[i][j];
+        }
+        self.phase = Phase::Done;
+        true
     }
 
     /// Robots in the formation, indexed by robot number up to `robots`: `A[(i, j)] = 1` when
@@ -253,6 +334,75 @@ impl Assignment {
         }
         p
     }
+}
+
+/// At most this many follower FPs are assigned at once after a leader failure (a bid carries
+/// at most 32 entries); more go FP by FP as usual.
+const MAX_GLOBAL_FPS: usize = 24;
+
+/// A matching of every row of `c` to its own column with cost at most `t`, the pairs `fixed`
+/// (row, column) given; the column of each row, if there is one. Augmenting paths: the rows
+/// are few (at most [`MAX_GLOBAL_FPS`]).
+fn full_matching(c: &[Vec<f64>], t: f64, fixed: &[(usize, usize)]) -> Option<Vec<usize>> {
+    let rows = c.len();
+    let cols = c.first().map_or(0, Vec::len);
+    let mut col_of_row: Vec<Option<usize>> = vec![None; rows];
+    let mut row_of_col: Vec<Option<usize>> = vec![None; cols];
+    for &(i, j) in fixed {
+        if c[i][j] > t || row_of_col[j].is_some() {
+            return None;
+        }
+        col_of_row[i] = Some(j);
+        row_of_col[j] = Some(i);
+    }
+    fn augment(
+        i: usize,
+        c: &[Vec<f64>],
+        t: f64,
+        seen: &mut [bool],
+        col_of_row: &mut [Option<usize>],
+        row_of_col: &mut [Option<usize>],
+        locked: &[bool],
+    ) -> bool {
+        for j in 0..seen.len() {
+            if c[i][j] > t || seen[j] {
+                continue;
+            }
+            seen[j] = true;
+            let free = match row_of_col[j] {
+                None => true,
+                Some(k) => !locked[k] && augment(k, c, t, seen, col_of_row, row_of_col, locked),
+            };
+            if free {
+                col_of_row[i] = Some(j);
+                row_of_col[j] = Some(i);
+                return true;
+            }
+        }
+        false
+    }
+    let mut locked = vec![false; rows];
+    for &(i, _) in fixed {
+        locked[i] = true;
+    }
+    for i in 0..rows {
+        if col_of_row[i].is_some() {
+            continue;
+        }
+        let mut seen = vec![false; cols];
+        if !augment(
+            i,
+            c,
+            t,
+            &mut seen,
+            &mut col_of_row,
+            &mut row_of_col,
+            &locked,
+        ) {
+            return None;
+        }
+    }
+    col_of_row.into_iter().collect()
 }
 
 #[cfg(test)]
@@ -351,6 +501,46 @@ mod tests {
         let open = a.open_fps();
         assert_eq!(open[0], 3);
         assert!(!open.contains(&5) || a.shape.fps[5].lls.iter().all(|&l| l < 3));
+    }
+
+    #[test]
+    fn after_a_leader_failure_the_largest_distance_is_made_smallest() {
+        // Robots 1-4 left, robot 1 elected; costs (m) of robots 2, 3, 4 for FPs 1, 2, 3.
+        // FP by FP, the cheapest first, would give FP 1 to 3 (0.05), FP 2 to 4 (0.05) and leave
+        // FP 3 to robot 2 at 0.9 m; the smallest largest distance is 0.62 m (2 to FP 2 at
+        // 0.41, 4 to FP 3 at 0.62, 3 to FP 1 at 0.05).
+        let mut a = elected(5, 0);
+        a.robot_of_fp = (0..5).map(Some).collect();
+        a.phase = Phase::Done;
+        let mut r = a.rebuilt(0, &[1, 2, 3, 4]);
+        assert!(r.global);
+        let fl: Vec<Bid> = [(1, 2.7), (2, 2.78), (3, 3.0), (4, 3.1)]
+            .iter()
+            .map(|&(robot, c)| bid(robot, 0, c))
+            .collect();
+        assert!(r.resolve(&fl));
+        assert_eq!(r.leader(), Some(1));
+        assert!(r.global, "kept through the election");
+        assert_eq!(r.open_fps(), vec![1, 2, 3], "every follower FP at once");
+        let costs = [
+            (2, [0.65, 0.41, 0.90]),
+            (3, [0.05, 0.50, 0.70]),
+            (4, [0.42, 0.05, 0.62]),
+        ];
+        let bids: Vec<Bid> = costs
+            .iter()
+            .flat_map(|&(robot, c)| (0..3).map(move |k| bid(robot, k + 1, c[k])))
+            .collect();
+        assert!(r.resolve(&bids));
+        assert_eq!(r.phase, Phase::Done);
+        assert_eq!(r.robot_of_fp, vec![Some(1), Some(3), Some(2), Some(4)]);
+        let worst = r.cost_of_fp.iter().copied().fold(0.0, f64::max);
+        assert!((worst - 0.62).abs() < 1e-12);
+        // A robot that did not bid for every FP waits for the next round.
+        let mut r2 = a.rebuilt(0, &[1, 2, 3, 4]);
+        r2.resolve(&fl);
+        assert!(!r2.resolve(&bids[..8]));
+        assert_eq!(r2.phase, Phase::Assigning);
     }
 
     #[test]

@@ -1,5 +1,6 @@
 //! The tracker process: wakes on each `world/truth`, shows it to the [`Camera`], publishes what
-//! the camera delivered as of that step on `tracker/markers`, and wakes every agent.
+//! the camera delivered as of that step on `tracker/markers`, and wakes the agents that may be
+//! waiting for it.
 
 use crate::camera::Camera;
 use shared_types::geometry::Pose;
