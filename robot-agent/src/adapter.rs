@@ -72,6 +72,8 @@ pub fn run(args: &ChildArgs) -> Result<(), OpenError> {
     let mut flags: Vec<Flags> = Vec::new();
     let mut marker_poses: Vec<Option<Pose>> = Vec::new();
     let mut last_step: Option<u64> = None;
+    let mut newest: Vec<Option<Flags>> = vec![None; run.agents];
+    let mut heard_flags: Vec<Flags> = Vec::with_capacity(run.agents);
 
     loop {
         if termination_requested() {
@@ -139,7 +141,18 @@ pub fn run(args: &ChildArgs) -> Result<(), OpenError> {
         }
         // Lockstep: only what was sent before this step began; never a faster agent's step k.
         flags.retain(|f| f.step + BID_HISTORY_STEPS >= k);
-        let heard_flags: Vec<Flags> = flags.iter().copied().filter(|f| f.step < k).collect();
+        // Only each robot's newest counts: hand the agent one flag a robot, not 16 steps of
+        // them (with hundreds of agents that is thousands of flags a step).
+        newest.iter_mut().for_each(|n| *n = None);
+        for f in flags.iter().filter(|f| f.step < k) {
+            if let Some(n) = newest.get_mut(f.robot as usize) {
+                if n.is_none_or(|n| n.step < f.step) {
+                    *n = Some(*f);
+                }
+            }
+        }
+        heard_flags.clear();
+        heard_flags.extend(newest.iter().flatten().copied());
         bids.retain(|b| b.step + BID_HISTORY_STEPS >= k);
         let heard_bids: Vec<Bids> = bids.iter().copied().filter(|b| b.step < k).collect();
         let inputs = Inputs {

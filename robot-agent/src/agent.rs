@@ -105,9 +105,6 @@ pub struct Agent {
     steps_without_fp: u64,
 }
 
-/// An LL whose flags have not been heard for this many steps has failed (0.5 s at 50 Hz).
-const HEARTBEAT_LOSS_STEPS: u64 = 25;
-
 /// A member left without a FP by a rebuild waits this long (3 s) for one before it goes on
 /// where its FP was: the FP it will get is usually near, but one hidden behind the failed
 /// robot never comes in sight if it stands still.
@@ -334,7 +331,7 @@ impl Agent {
     }
 
     /// A formation member that has gone silent (no flags, its heartbeat, for
-    /// [`HEARTBEAT_LOSS_STEPS`]): the rebuild to ask for, from its FP, or, if it has none (it
+    /// `heartbeat_loss_steps`): the rebuild to ask for, from its FP, or, if it has none (it
     /// failed during a rebuild), from the first FP still open. Every agent hears every
     /// heartbeat, so a failed robot with no followers (at the last FP) is noticed too; of
     /// several, the one at the first FP goes first.
@@ -343,7 +340,7 @@ impl Agent {
         let a = &f.current;
         let silent = |r: usize| {
             r != self.cfg.robot
-                && self.heard_at.get(r).copied().unwrap_or(0) + HEARTBEAT_LOSS_STEPS < step
+                && self.heard_at.get(r).copied().unwrap_or(0) + self.cfg.heartbeat_loss_steps < step
         };
         let first_open = a.robot_of_fp.iter().position(Option::is_none).unwrap_or(0);
         let members: Vec<usize> = if f.members.is_empty() {
@@ -798,14 +795,10 @@ fn path_clear(scan: &ScanView, b: f64, radius_m: f64) -> bool {
 
 /// What the newest flags of every robot say: obstacles, and rebuild requests of this epoch.
 fn hear(flags: &[Flags], epoch: u32) -> Heard {
-    let mut newest: Vec<&Flags> = Vec::new();
-    for f in flags {
-        match newest.iter_mut().find(|n| n.robot == f.robot) {
-            Some(n) if n.step < f.step => *n = f,
-            Some(_) => {}
-            None => newest.push(f),
-        }
-    }
+    // Each robot's newest (sorted, not searched: there may be hundreds of robots).
+    let mut newest: Vec<&Flags> = flags.iter().collect();
+    newest.sort_by_key(|f| (f.robot, core::cmp::Reverse(f.step)));
+    newest.dedup_by_key(|f| f.robot);
     Heard {
         obstacle_in_scan: newest.iter().any(|f| f.bits & FLAG_OBSTACLE_IN_SCAN != 0),
         obstacle_in_avoid: newest.iter().any(|f| f.bits & FLAG_OBSTACLE_IN_AVOID != 0),

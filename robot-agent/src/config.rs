@@ -34,6 +34,12 @@ pub struct AgentConfig {
     pub round_lag_steps: u64,
     /// Angle between laser beams, rad: the step of the escape search.
     pub beam_resolution_rad: f64,
+    /// A member whose flags have not been heard for this many steps has failed: 25 (0.5 s at
+    /// 50 Hz) in lockstep; 40 (0.8 s) in realtime, where with hundreds of agent processes on
+    /// a few cores an agent can fall half a second behind without having failed (at 256 it
+    /// did, and they took each other for failed). Either way within the 1 s a rebuild must
+    /// start by.
+    pub heartbeat_loss_steps: u64,
 }
 
 impl AgentConfig {
@@ -56,6 +62,10 @@ impl AgentConfig {
             round_lag_steps: match s.mode {
                 Mode::Lockstep => 1,
                 Mode::Realtime => 3,
+            },
+            heartbeat_loss_steps: match s.mode {
+                Mode::Lockstep => 25,
+                Mode::Realtime => 40,
             },
         }
     }
