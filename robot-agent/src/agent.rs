@@ -652,7 +652,12 @@ impl Agent {
         let Some(fp) = a.fp_of(me) else {
             let f = &self.formation;
             let waited = self.steps_without_fp >= CARRY_WITHOUT_FP_AFTER_STEPS;
-            if !(f.set_off && f.members.contains(&me) && (waited || self.last_fp.is_none())) {
+            // Before the formation sets off, a robot too far from the LLs of every open FP to
+            // bid would hold everyone for ever: after the wait, it closes in too.
+            let stuck = !f.set_off && waited && f.current.phase == Phase::Assigning;
+            if !(stuck
+                || f.set_off && f.members.contains(&me) && (waited || self.last_fp.is_none()))
+            {
                 return None;
             }
             status.mode = MODE_UNASSIGNED;
@@ -661,7 +666,7 @@ impl Agent {
                 Some(_) => self.carried_fp(own, beta)?,
                 // A newcomer that never had a FP: towards its nearest member until it sees
                 // the LLs of an open FP.
-                None => body_to_formation(self.towards_nearest_member(own)?, beta),
+                None => body_to_formation(self.towards_nearest(own, stuck)?, beta),
             };
             return Some(self.vc_avc(to_fp, beta));
         };
@@ -710,13 +715,22 @@ impl Agent {
         Some(self.vc_avc(to_fp, beta))
     }
 
-    /// A point one spacing short of the nearest other member, as the camera sees them, in
-    /// this robot's body frame, m.
-    fn towards_nearest_member(&self, own: Pose) -> Option<DVec2> {
+    /// A point one spacing short of the nearest other member (with `to_lls`, the nearest robot
+    /// that is an LL of an open FP), as the camera sees them, in this robot's body frame, m.
+    fn towards_nearest(&self, own: Pose, to_lls: bool) -> Option<DVec2> {
         let me = self.cfg.robot;
-        let rel = self
-            .formation
-            .members
+        let a = &self.formation.current;
+        let lls: Vec<usize> = a
+            .open_fps()
+            .into_iter()
+            .flat_map(|fp| a.lls_of(fp).into_iter().map(|(r, _)| r))
+            .collect();
+        let candidates = if to_lls {
+            &lls
+        } else {
+            &self.formation.members
+        };
+        let rel = candidates
             .iter()
             .filter(|&&r| r != me)
             .filter_map(|&r| self.markers.get(r).copied().flatten())

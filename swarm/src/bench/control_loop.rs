@@ -8,6 +8,7 @@ use super::transport::{Transport, Wait};
 use super::Percentiles;
 use crate::run::{run, RunOptions};
 use shared_types::scenario;
+use shared_types::shape::{Shape, ShapeKind};
 use std::path::Path;
 use std::time::{Duration, Instant};
 
@@ -23,21 +24,15 @@ pub struct LoopResult {
     pub steps: usize,
 }
 
-/// An open-field scenario of `n` robots in an equilateral lattice behind the leader, driving
-/// straight for `duration_s`.
+/// An open-field scenario of `n` robots standing at the FPs of an equilateral lattice behind
+/// the leader, driving straight for `duration_s`.
 pub fn open_field(n: usize, duration_s: f64) -> String {
-    let mut robots = String::new();
-    let (mut row, mut k) = (0usize, 0usize);
-    for _ in 0..n {
-        let x = -0.312 * row as f64;
-        let y = 0.36 * k as f64 - 0.18 * row as f64;
-        robots.push_str(&format!("[[robots]]\npose = [{x:.3}, {y:.3}, 0.0]\n"));
-        k += 1;
-        if k > row {
-            row += 1;
-            k = 0;
-        }
-    }
+    let shape = Shape::new(ShapeKind::Equilateral, n, 0.36);
+    let robots: String = shape
+        .ideal_m
+        .iter()
+        .map(|p| format!("[[robots]]\npose = [{:.3}, {:.3}, 0.0]\n", p.x, p.y))
+        .collect();
     format!(
         "name = \"bench-open-{n}\"\nseed = 1\nmode = \"lockstep\"\ndt_s = 0.02\nduration_s = {duration_s}\n\
          [formation]\nshape = \"equilateral\"\nshapes = [\"equilateral\"]\nspeed_mps = 0.07\ndestination = [30.0, 0.0]\n\
