@@ -7,7 +7,7 @@ use std::path::PathBuf;
 #[command(
     name = "swarm",
     version,
-    about = "Leader-follower formations of robot-agent processes over iceoryx2: run, sweep, check."
+    about = "Leader-follower formations of robot-agent processes over iceoryx2: run, sweep, bench, check."
 )]
 pub struct Cli {
     #[command(subcommand)]
