@@ -6,9 +6,27 @@ use robot_agent::assignment::{Assignment, Bid};
 use robot_agent::config::AgentConfig;
 use robot_agent::perception::ScanView;
 use shared_types::geometry::Pose;
-use shared_types::msg::agent_to_agent::Flags;
+use shared_types::msg::agent_to_agent::{Bids, Flags};
 use shared_types::scenario::{parse, BUILTIN_FUNNEL};
 use shared_types::shape::ShapeKind;
+
+/// The inputs of step `k`.
+fn inputs<'a>(
+    k: u64,
+    scan: ScanView<'a>,
+    markers: &'a [Option<Pose>],
+    bids: &'a [Bids],
+    flags: &'a [Flags],
+) -> Inputs<'a> {
+    Inputs {
+        step: k,
+        t_s: k as f64 * 0.02,
+        scan,
+        markers,
+        bids,
+        flags,
+    }
+}
 
 /// A follower's step in the open part of the funnel: a wall 0.3 m to its left, its two
 /// companions in sight, their flags heard, after the formation has been assigned.
@@ -35,14 +53,7 @@ fn agent_step(c: &mut Criterion) {
         let mut out_bids = vec![];
         let mut out_flags = vec![];
         for a in agents.iter_mut() {
-            let o = a.step(&Inputs {
-                step: k,
-                t_s: k as f64 * 0.02,
-                scan,
-                markers: &markers,
-                bids: &bids,
-                flags: &flags,
-            });
+            let o = a.step(&inputs(k, scan, &markers, &bids, &flags));
             out_bids.extend(o.bids);
             out_flags.push(o.flags);
         }
@@ -58,14 +69,7 @@ fn agent_step(c: &mut Criterion) {
     c.bench_function("agent step: follower, 3 robots, a wall", |b| {
         b.iter(|| {
             k += 1;
-            let o = a.step(&Inputs {
-                step: k,
-                t_s: k as f64 * 0.02,
-                scan,
-                markers: &markers,
-                bids: &bids,
-                flags: &flags,
-            });
+            let o = a.step(&inputs(k, scan, &markers, &bids, &flags));
             black_box(o.v_mps);
         })
     });

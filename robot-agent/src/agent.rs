@@ -167,7 +167,6 @@ impl Agent {
                     .adopt(h.kind, h.robot_of_fp, h.epoch, h.scale);
             }
         }
-        self.joining &= !self.formation.members.contains(&me);
         self.steps_without_fp = match self.formation.current.fp_of(me) {
             Some(_) => 0,
             None => self.steps_without_fp + 1,
@@ -271,10 +270,10 @@ impl Agent {
             self.lag_m as f32
         };
         status.rebuilds = self.formation.rebuilds.min(255) as u8;
-        status.rebuild_from_fp = self.formation.last_rebuild_fp.map_or(NONE, |f| f as u16);
-        if let Some((r, joined)) = self.formation.last_rebuild_for {
-            status.rebuild_robot = r as u16;
-            status.rebuild_joined = joined as u8;
+        if let Some(r) = self.formation.last_rebuild {
+            status.rebuild_from_fp = r.from_fp as u16;
+            status.rebuild_robot = r.robot as u16;
+            status.rebuild_joined = r.joins as u8;
         }
         flags.fp = status.fp;
         flags.shape = status.shape;
@@ -539,13 +538,30 @@ impl Agent {
     /// The error to `fp` of assignment `a` from each of its LLs in sight, formation frame, at
     /// the formation's current scale.
     fn errors_to(&self, a: &Assignment, fp: usize, own: Pose, seen: &[Sighting]) -> Vec<FpError> {
+        self.errors_by_ll(a, fp, own, seen)
+            .into_iter()
+            .map(|(_, e)| e)
+            .collect()
+    }
+
+    /// The error to `fp` from each of its LLs in sight, with the LL.
+    fn errors_by_ll(
+        &self,
+        a: &Assignment,
+        fp: usize,
+        own: Pose,
+        seen: &[Sighting],
+    ) -> Vec<(usize, FpError)> {
         let beta = self.beta(own);
         let scale = self.formation.scale;
         a.lls_of(fp)
             .into_iter()
             .filter_map(|(ll, offset)| {
                 let s = seen.iter().find(|s| s.robot == ll)?;
-                Some(fp_error(body_to_formation(s.rel_m, beta), offset * scale))
+                Some((
+                    ll,
+                    fp_error(body_to_formation(s.rel_m, beta), offset * scale),
+                ))
             })
             .collect()
     }
@@ -561,24 +577,19 @@ impl Agent {
         own: Pose,
         seen: &[Sighting],
     ) -> Vec<FpError> {
-        let beta = self.beta(own);
-        let scale = self.formation.scale;
+        let all = self.errors_by_ll(a, fp, own, seen);
         let dzone = self.cfg.params.r_dzone_m;
-        let mut placed = vec![];
-        let mut all = vec![];
-        for (ll, offset) in a.lls_of(fp) {
-            let Some(s) = seen.iter().find(|s| s.robot == ll) else {
-                continue;
-            };
-            let e = fp_error(body_to_formation(s.rel_m, beta), offset * scale);
+        let in_place = |ll: usize| {
             let d = self.heard_d_m.get(ll).copied().unwrap_or(-1.0);
-            if (0.0..=dzone).contains(&d) {
-                placed.push(e);
-            }
-            all.push(e);
-        }
+            (0.0..=dzone).contains(&d)
+        };
+        let placed: Vec<FpError> = all
+            .iter()
+            .filter(|(ll, _)| in_place(*ll))
+            .map(|(_, e)| *e)
+            .collect();
         if placed.is_empty() {
-            all
+            all.into_iter().map(|(_, e)| e).collect()
         } else {
             placed
         }

@@ -96,11 +96,10 @@ pub struct Formation {
     /// Whether every FP has had its robot once: the formation has set off, and a rebuild
     /// does not stop it again.
     pub set_off: bool,
-    /// Rebuilds so far, and the FP the last one started from.
+    /// Rebuilds so far, and the last one: the FP it started from, the robot that failed or
+    /// joined.
     pub rebuilds: u32,
-    pub last_rebuild_fp: Option<usize>,
-    /// The robot the last rebuild was for, and whether it joined (else it failed).
-    pub last_rebuild_for: Option<(usize, bool)>,
+    pub last_rebuild: Option<Request>,
 }
 
 impl Formation {
@@ -128,8 +127,7 @@ impl Formation {
             members: vec![],
             set_off: false,
             rebuilds: 0,
-            last_rebuild_fp: None,
-            last_rebuild_for: None,
+            last_rebuild: None,
         }
     }
 
@@ -246,8 +244,7 @@ impl Formation {
         self.round_step = None;
         self.epoch += 1;
         self.rebuilds += 1;
-        self.last_rebuild_fp = Some(from_fp);
-        self.last_rebuild_for = Some((r.robot, r.joins));
+        self.last_rebuild = Some(Request { from_fp, ..r });
         Some(Change::Rebuilt {
             from_fp,
             robot: r.robot,

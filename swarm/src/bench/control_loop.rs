@@ -112,11 +112,6 @@ pub fn unix_loop(
 ) -> Result<Percentiles, String> {
     let mut ends = vec![];
     let mut children = vec![];
-    let cleanup = |children: &mut Vec<std::process::Child>| {
-        for c in children.iter_mut() {
-            let _ = crate::launch::wait_or_kill(c, Duration::from_secs(2));
-        }
-    };
     for i in 0..n {
         let id = format!("{base}-{i}");
         ends.push(super::transport::End::open(
@@ -160,6 +155,8 @@ pub fn unix_loop(
     for e in ends.iter_mut() {
         e.send(super::transport::END);
     }
-    cleanup(&mut children);
+    for c in children.iter_mut() {
+        let _ = crate::launch::wait_or_kill(c, Duration::from_secs(2));
+    }
     result
 }

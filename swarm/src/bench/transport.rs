@@ -235,25 +235,13 @@ impl End {
                     if let Ok(Some(s)) = rx.receive() {
                         return Some(s.step);
                     }
-                    if wait == Wait::Blocking {
-                        let left = until.saturating_duration_since(Instant::now());
-                        let _ = wake_rx.timed_wait(|_| {}, left);
-                    } else {
-                        let _ = wake_rx.try_wait(|_| {});
-                    }
+                    wait_event(wake_rx, wait, until);
                 }
                 End::Raw { rx, wake_rx, .. } => {
                     if let Ok(Some(s)) = rx.receive() {
-                        let mut b = [0u8; 8];
-                        b.copy_from_slice(&s[..8]);
-                        return Some(u64::from_le_bytes(b));
+                        return seq_of(&s[..]);
                     }
-                    if wait == Wait::Blocking {
-                        let left = until.saturating_duration_since(Instant::now());
-                        let _ = wake_rx.timed_wait(|_| {}, left);
-                    } else {
-                        let _ = wake_rx.try_wait(|_| {});
-                    }
+                    wait_event(wake_rx, wait, until);
                 }
                 End::Unix { sock, .. } => {
                     let mut b = [0u8; PAYLOAD_BYTES];
@@ -262,10 +250,8 @@ impl End {
                         let _ = sock.set_read_timeout(Some(left.max(Duration::from_micros(1))));
                     }
                     if let Ok(n) = sock.recv(&mut b) {
-                        if n >= 8 {
-                            let mut s = [0u8; 8];
-                            s.copy_from_slice(&b[..8]);
-                            return Some(u64::from_le_bytes(s));
+                        if let Some(seq) = seq_of(&b[..n]) {
+                            return Some(seq);
                         }
                     }
                 }
@@ -274,6 +260,20 @@ impl End {
                 return None;
             }
         }
+    }
+}
+
+/// The sequence number at the head of a raw payload.
+fn seq_of(b: &[u8]) -> Option<u64> {
+    Some(u64::from_le_bytes(b.get(..8)?.try_into().ok()?))
+}
+
+/// Waits on `event` as `wait` says: blocking until `until`, or just looking.
+fn wait_event(event: &Listener<Svc>, wait: Wait, until: Instant) {
+    if wait == Wait::Blocking {
+        let _ = event.timed_wait(|_| {}, until.saturating_duration_since(Instant::now()));
+    } else {
+        let _ = event.try_wait(|_| {});
     }
 }
 
