@@ -73,6 +73,9 @@ pub fn quiet_iceoryx2() {
 /// Creates this process's node, named `<run-id>/<role>` so that a run's nodes can be found.
 pub fn create_node(run_id: &str, role: &str) -> Result<Node<Svc>, OpenError> {
     quiet_iceoryx2();
+    // iceoryx2 installs its SIGINT/SIGTERM handler on the first ask: ask before the node exists,
+    // or a signal that arrives before the process first looks would kill it with the node held.
+    let _ = crate::process::termination_requested();
     let name = format!("{run_id}/{role}");
     let node_name = NodeName::new(&name).map_err(|_| OpenError::BadName(name.clone()))?;
     NodeBuilder::new()

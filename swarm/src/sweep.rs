@@ -159,6 +159,7 @@ pub fn sweep(plan: &Plan) -> Result<SweepOutcome, RunError> {
         )?;
     }
     bar.finish_and_clear();
+    clean_up_after_trials(&plan.run_prefix);
     let wall_time_s = wall.elapsed().as_secs_f64();
     let complete = !interrupted && outcomes.len() as u64 == total;
     write_json(plan, &outcomes, complete, wall_time_s, &json_path)?;
@@ -184,6 +185,14 @@ pub fn sweep(plan: &Plan) -> Result<SweepOutcome, RunError> {
         svg_path,
         wall_time_s,
     })
+}
+
+/// Removes what a trial that died by a signal left in shared memory (its node, the services
+/// only it held): each trial cleans up after itself, this is for those that could not.
+fn clean_up_after_trials(run_prefix: &str) {
+    if let Ok(node) = shared_types::services::create_node(run_prefix, "sweep") {
+        node.try_cleanup_dead_nodes();
+    }
 }
 
 /// What becomes of a trial that ended.

@@ -160,3 +160,32 @@ fn a_dead_world_sim_ends_the_run_with_its_report() {
 fn a_dead_tracker_ends_the_run_with_its_report() {
     run_losing("tracker-emulator", "tracker-dies");
 }
+
+/// SIGTERM while the run is still starting (its node is there, its children are being
+/// started): the launcher must still end cleanly, not die with its node and services held.
+#[test]
+fn a_run_terminated_while_starting_leaves_nothing() {
+    // Stop at: the launcher's node exists; the first child is up; three children are up.
+    for (k, children) in [0usize, 1, 3].into_iter().enumerate() {
+        let (id, out) = unique(&format!("starting-{k}"));
+        let child = start_realtime_run(&id, &out);
+        let start = Instant::now();
+        while start.elapsed() < Duration::from_secs(60) {
+            let up = processes_with(&id).len().saturating_sub(1);
+            if up >= children && !leftovers(&id).is_empty() {
+                break;
+            }
+        }
+        unsafe {
+            libc::kill(child.id() as i32, libc::SIGTERM);
+        }
+        let o = wait_with_watchdog(child, Duration::from_secs(30));
+        assert_eq!(
+            o.status.code(),
+            Some(0),
+            "stopped with {children} children up: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        nothing_left_but_the_report(&id, &out);
+    }
+}
