@@ -19,15 +19,15 @@ use crate::formation::{Change, Formation, Heard, Request};
 use crate::join::{formation_from_flags, join_fp};
 use crate::leader::{leader_cmd, path, LeaderState};
 use crate::perception::{is_free, objects, sightings, Object, ScanView, Sighting};
-use crate::rejoin::Rejoin;
+use crate::rejoin::{Rebuilt, Rejoin};
 use crate::scaling::min_scale;
 use crate::velocity::velocity;
 use crate::wall_follow::{should_follow, wall_speed};
 use glam::DVec2;
 use shared_types::geometry::{wrap_angle, Pose};
 use shared_types::msg::agent_to_agent::{
-    BidEntry, Bids, Flags, FLAG_EVALUATING, FLAG_JOIN, FLAG_LEADER, FLAG_OBSTACLE_IN_AVOID,
-    FLAG_OBSTACLE_IN_SCAN, FLAG_REBUILD,
+    BidEntry, Bids, Flags, FLAG_EVALUATING, FLAG_HOLDING, FLAG_JOIN, FLAG_LEADER,
+    FLAG_OBSTACLE_IN_AVOID, FLAG_OBSTACLE_IN_SCAN, FLAG_REBUILD,
 };
 use shared_types::msg::agent_to_launcher::{
     Status, MODE_AVOIDING, MODE_ESCAPING, MODE_NORMAL, MODE_UNASSIGNED, MODE_WALL_FOLLOWING, NONE,
@@ -172,7 +172,11 @@ impl Agent {
             None => self.steps_without_fp + 1,
         };
         self.hear_leader(inp.flags);
-        let heard = hear(inp.flags, self.formation.epoch);
+        let heard = hear(
+            inp.flags,
+            self.formation.epoch,
+            self.formation.current.leader(),
+        );
         for f in inp.flags {
             let r = f.robot as usize;
             if r >= self.heard_at.len() {
@@ -201,7 +205,14 @@ impl Agent {
             )
         };
         self.joining &= !self.formation.members.contains(&me);
-        let rebuilt = changes.iter().any(|c| matches!(c, Change::Rebuilt { .. }));
+        let rebuilt = changes.iter().find_map(|c| match c {
+            Change::Rebuilt { from_fp: 0, .. } => Some(Rebuilt::Leader),
+            Change::Rebuilt { .. } => Some(Rebuilt::Follower),
+            _ => None,
+        });
+        if changes.iter().any(|c| matches!(c, Change::Morphed { .. })) {
+            self.rejoin.restart_progress();
+        }
         let farthest = self.farthest_follower_m();
         self.speed_factor = self.rejoin.update(
             inp.t_s,
@@ -293,6 +304,9 @@ impl Agent {
         if self.is_leader() {
             if let Some(own) = self.own {
                 flags.bits |= FLAG_LEADER;
+                if self.rejoin.holding() {
+                    flags.bits |= FLAG_HOLDING;
+                }
                 flags.heading_rad = own.yaw;
                 flags.speed_mps = v;
             }
@@ -818,8 +832,9 @@ fn path_clear(scan: &ScanView, b: f64, radius_m: f64) -> bool {
     })
 }
 
-/// What the newest flags of every robot say: obstacles, and rebuild requests of this epoch.
-fn hear(flags: &[Flags], epoch: u32) -> Heard {
+/// What the newest flags of every robot say: obstacles, rebuild requests of this epoch, and
+/// whether the FL `fl` holds the formation.
+fn hear(flags: &[Flags], epoch: u32, fl: Option<usize>) -> Heard {
     // Each robot's newest (sorted, not searched: there may be hundreds of robots).
     let mut newest: Vec<&Flags> = flags.iter().collect();
     newest.sort_by_key(|f| (f.robot, core::cmp::Reverse(f.step)));
@@ -827,6 +842,11 @@ fn hear(flags: &[Flags], epoch: u32) -> Heard {
     Heard {
         obstacle_in_scan: newest.iter().any(|f| f.bits & FLAG_OBSTACLE_IN_SCAN != 0),
         obstacle_in_avoid: newest.iter().any(|f| f.bits & FLAG_OBSTACLE_IN_AVOID != 0),
+        // The FL of the assignment in use only: a failed FL's last flag may still be about.
+        held: newest.iter().any(|f| {
+            Some(f.robot as usize) == fl
+                && f.bits & (FLAG_LEADER | FLAG_HOLDING) == FLAG_LEADER | FLAG_HOLDING
+        }),
         rebuild: newest
             .iter()
             .filter(|f| f.bits & (FLAG_REBUILD | FLAG_JOIN) != 0 && f.epoch == epoch)

@@ -22,6 +22,10 @@ pub struct Heard {
     pub obstacle_in_avoid: bool,
     /// Some robot asks for a rebuild, in this epoch.
     pub rebuild: Option<Request>,
+    /// The FL holds the formation while it re-forms after a rebuild: no morph evaluation
+    /// (the robots are away from their FPs on purpose, and the costs of the shapes would
+    /// measure that rather than the obstacle).
+    pub held: bool,
 }
 
 /// A request for a rebuild (Section IV), as a flag carries it.
@@ -289,6 +293,9 @@ impl Formation {
         let Some(fl) = self.current.leader() else {
             return;
         };
+        if heard.held {
+            return;
+        }
         let n = self.current.shape.len();
         let spacing = self.current.spacing_m;
         let (kinds, regenerate) = if heard.obstacle_in_avoid {
@@ -381,6 +388,42 @@ mod tests {
         assert!(f.round_opened_at(10));
         let kinds: Vec<ShapeKind> = f.bidding().iter().map(|a| a.kind).collect();
         assert_eq!(kinds, vec![Line, Equilateral, Right]);
+    }
+
+    #[test]
+    fn no_evaluation_starts_while_the_fl_holds_the_formation() {
+        let mut f = assigned(Line);
+        let held = Heard {
+            obstacle_in_scan: true,
+            obstacle_in_avoid: true,
+            held: true,
+            ..Heard::default()
+        };
+        f.step(10, 0.2, 0.02, held, &no_bids, &P());
+        assert!(!f.evaluating());
+        assert_eq!(f.epoch, 0);
+        // Nor the regeneration to the starting shape (Line is not it).
+        let mut f = assigned(Line);
+        f.start_shape = Equilateral;
+        let clear = Heard {
+            held: true,
+            ..Heard::default()
+        };
+        f.step(10, 0.2, 0.02, clear, &no_bids, &P());
+        assert!(!f.evaluating());
+        // Once it lets go, the obstacle starts one.
+        f.step(
+            20,
+            0.4,
+            0.02,
+            Heard {
+                held: false,
+                ..held
+            },
+            &no_bids,
+            &P(),
+        );
+        assert!(f.evaluating());
     }
 
     #[test]

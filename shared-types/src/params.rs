@@ -70,6 +70,15 @@ pub struct Params {
     /// The FL stops waiting this long after the rebuild, s (20): a robot that cannot rejoin
     /// does not hold the formation for ever.
     pub rejoin_max_s: f64,
+    /// While rejoining, the FL waits for every follower away from its FP until the farthest
+    /// one's distance has not fallen by `rejoin_progress_m` for this long, s (3); then only for
+    /// followers whose FP lies ahead of them (robots in each other's way).
+    pub rejoin_stall_s: f64,
+    /// Progress that counts for `rejoin_stall_s`, m (0.01).
+    pub rejoin_progress_m: f64,
+    /// The formation has rejoined once every follower has been within `rejoin_m` of its FP
+    /// for this long, s (0.5).
+    pub rejoin_settle_s: f64,
 }
 
 impl Default for Params {
@@ -100,13 +109,16 @@ impl Default for Params {
             rejoin_span_m: mm(100.0),
             rejoin_min_speed: 0.0,
             rejoin_max_s: 20.0,
+            rejoin_stall_s: 3.0,
+            rejoin_progress_m: mm(10.0),
+            rejoin_settle_s: 0.5,
         }
     }
 }
 
 impl Params {
     /// Every field with its name, for validation and for listing them in messages.
-    pub fn fields(&self) -> [(&'static str, f64); 25] {
+    pub fn fields(&self) -> [(&'static str, f64); 28] {
         [
             ("spacing_m", self.spacing_m),
             ("k_v_mps", self.k_v_mps),
@@ -133,6 +145,9 @@ impl Params {
             ("rejoin_span_m", self.rejoin_span_m),
             ("rejoin_min_speed", self.rejoin_min_speed),
             ("rejoin_max_s", self.rejoin_max_s),
+            ("rejoin_stall_s", self.rejoin_stall_s),
+            ("rejoin_progress_m", self.rejoin_progress_m),
+            ("rejoin_settle_s", self.rejoin_settle_s),
         ]
     }
 }

@@ -113,7 +113,11 @@ fn the_fl_killed_the_robot_nearest_the_destination_leads_the_rebuilt_formation()
     let fps = last_assignment(&r);
     assert_eq!(fps.len(), 4);
     assert_eq!(fps[&nearest.to_string()], 0);
-    assert!(events(&r, "robot_failed")[0]["recovery_s"].is_f64());
+    let back = events(&r, "robot_failed")[0]["recovery_s"].as_f64();
+    assert!(
+        back.is_some_and(|b| b <= 12.0),
+        "FL killed: followers back in place after {back:?} s"
+    );
 }
 
 #[test]

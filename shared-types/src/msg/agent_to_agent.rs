@@ -57,6 +57,9 @@ pub const FLAG_REBUILD: u32 = 1 << 3;
 pub const FLAG_JOIN: u32 = 1 << 4;
 /// The sender is evaluating shapes for a morph (a newcomer waits until none is).
 pub const FLAG_EVALUATING: u32 = 1 << 5;
+/// With [`FLAG_LEADER`]: the FL holds the formation back while its robots re-form after a
+/// rebuild; no morph evaluation starts meanwhile.
+pub const FLAG_HOLDING: u32 = 1 << 6;
 
 /// Broadcast by every agent every step; also its heartbeat.
 #[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend)]
