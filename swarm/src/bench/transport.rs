@@ -69,6 +69,7 @@ pub(super) enum End {
         rx: Subscriber<Svc, Scan, ()>,
         wake_tx: Notifier<Svc>,
         wake_rx: Listener<Svc>,
+        wait: Wait,
         _node: Node<Svc>,
     },
     Raw {
@@ -76,6 +77,7 @@ pub(super) enum End {
         rx: Subscriber<Svc, Raw, ()>,
         wake_tx: Notifier<Svc>,
         wake_rx: Listener<Svc>,
+        wait: Wait,
         _node: Node<Svc>,
     },
     Unix {
@@ -139,6 +141,7 @@ impl End {
                     rx,
                     wake_tx,
                     wake_rx,
+                    wait,
                     _node: node,
                 })
             }
@@ -181,6 +184,7 @@ impl End {
                     rx,
                     wake_tx,
                     wake_rx,
+                    wait,
                     _node: node,
                 })
             }
@@ -200,7 +204,9 @@ impl End {
     /// Sends message `seq` (a whole scan-sized payload); false if it could not go.
     pub(super) fn send(&mut self, seq: u64) -> bool {
         match self {
-            End::Scan { tx, wake_tx, .. } => {
+            End::Scan {
+                tx, wake_tx, wait, ..
+            } => {
                 let mut s = Scan {
                     step: seq,
                     beams: 360,
@@ -208,14 +214,16 @@ impl End {
                 };
                 s.ranges_m.iter_mut().for_each(|r| *r = 1.0);
                 let ok = tx.send_copy(s).is_ok();
-                let _ = wake_tx.notify();
+                wake(wake_tx, *wait);
                 ok
             }
-            End::Raw { tx, wake_tx, .. } => {
+            End::Raw {
+                tx, wake_tx, wait, ..
+            } => {
                 let mut b = [1u8; PAYLOAD_BYTES];
                 b[..8].copy_from_slice(&seq.to_le_bytes());
                 let ok = tx.send_copy(b).is_ok();
-                let _ = wake_tx.notify();
+                wake(wake_tx, *wait);
                 ok
             }
             End::Unix { sock, peer, .. } => {
@@ -268,12 +276,18 @@ fn seq_of(b: &[u8]) -> Option<u64> {
     Some(u64::from_le_bytes(b.get(..8)?.try_into().ok()?))
 }
 
-/// Waits on `event` as `wait` says: blocking until `until`, or just looking.
+/// Waits on `event` as `wait` says: blocking until `until`; when polling the caller just
+/// looks again (iceoryx2's events are sockets: looking at one would cost a system call).
 fn wait_event(event: &Listener<Svc>, wait: Wait, until: Instant) {
     if wait == Wait::Blocking {
         let _ = event.timed_wait(|_| {}, until.saturating_duration_since(Instant::now()));
-    } else {
-        let _ = event.try_wait(|_| {});
+    }
+}
+
+/// Wakes a receiver that blocks; one that polls needs no wake-up (nor its system call).
+fn wake(event: &Notifier<Svc>, wait: Wait) {
+    if wait == Wait::Blocking {
+        let _ = event.notify();
     }
 }
 
