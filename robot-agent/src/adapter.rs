@@ -105,8 +105,11 @@ pub fn run(args: &ChildArgs) -> Result<(), OpenError> {
                 scan = Some(Box::new(*s));
             }
         }
-        while let Ok(Some(b)) = bids_sub.receive() {
-            bids.push(*b);
+        // Between rounds no bids come, and looking costs a look at every agent's connection.
+        if agent.formation().round_open() {
+            while let Ok(Some(b)) = bids_sub.receive() {
+                bids.push(*b);
+            }
         }
         while let Ok(Some(f)) = flags_sub.receive() {
             flags.push(*f);

@@ -140,6 +140,12 @@ impl Formation {
         self.round_step == Some(step)
     }
 
+    /// Whether a round is open: its bids are on their way (every agent opens the same rounds
+    /// at the same steps, so between rounds no bids come).
+    pub fn round_open(&self) -> bool {
+        self.round_step.is_some()
+    }
+
     /// The assignments that take bids in the open round.
     pub fn bidding(&self) -> Vec<&Assignment> {
         let mut out = vec![];

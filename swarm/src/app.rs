@@ -37,7 +37,8 @@ pub fn main() -> i32 {
             transport,
             wait,
             id,
-        } => match crate::bench::transport::echo(transport, wait, &id) {
+            peers,
+        } => match crate::bench::transport::echo(transport, wait, &id, peers.as_deref()) {
             Ok(()) => 0,
             Err(e) => {
                 eprintln!("swarm bench-echo: {e}");

@@ -49,6 +49,11 @@ pub enum Command {
         wait: crate::bench::transport::Wait,
         #[arg(long)]
         id: String,
+        /// Unix datagram only: this echo is one of a control loop's agents, `I/N` of the ids
+        /// `<id without its -I>-0..N`, and broadcasts a flags-sized datagram to the others each
+        /// message, as the agents' flags go to every agent.
+        #[arg(long, value_name = "I/N")]
+        peers: Option<String>,
     },
     /// Check a scenario file and print what it describes.
     Check {

@@ -103,7 +103,9 @@ fn loop_seconds(text: &str) -> Option<f64> {
 }
 
 /// The same loop shape over Unix datagram sockets, blocking: per step, a scan-sized datagram
-/// to each of `n` echo processes and their answers back; ns per step.
+/// to each of `n` echo processes, which send a flags-sized datagram to each other (as the
+/// agents' flags go to every agent) and answer; ns per step from the first scan sent to the
+/// last answer. No physics, control or tracker: only the messages.
 pub fn unix_loop(
     bin_dir: &Path,
     base: &str,
@@ -114,6 +116,7 @@ pub fn unix_loop(
     let mut children = vec![];
     for i in 0..n {
         let id = format!("{base}-{i}");
+        let peers = format!("{i}/{n}");
         ends.push(super::transport::End::open(
             Transport::UnixDatagram,
             &id,
@@ -128,6 +131,8 @@ pub fn unix_loop(
             "blocking",
             "--id",
             &id,
+            "--peers",
+            &peers,
         ]
         .iter()
         .map(|s| s.to_string())
