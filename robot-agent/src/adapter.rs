@@ -51,9 +51,15 @@ pub fn run(args: &ChildArgs) -> Result<(), OpenError> {
     let bids_service = run.bids(&node)?;
     let bids_pub = bids_service.publisher_builder().create().port()?;
     let bids_sub = bids_service.subscriber_builder().create().port()?;
-    let flags_service = run.flags(&node)?;
-    let flags_pub = flags_service.publisher_builder().create().port()?;
-    let flags_sub = flags_service.subscriber_builder().create().port()?;
+    let my_turn = run.flag_turn_of(me);
+    let flags_pub = run
+        .flags(&node, my_turn)?
+        .publisher_builder()
+        .create()
+        .port()?;
+    let flags_subs = (0..run.flag_turns())
+        .map(|t| run.flags(&node, t)?.subscriber_builder().create().port())
+        .collect::<Result<Vec<_>, _>>()?;
     let status_pub = run.status(&node, me)?.publisher_builder().create().port()?;
 
     // Hello: world-sim starts stepping once every agent has said it is listening. Said again
@@ -111,8 +117,10 @@ pub fn run(args: &ChildArgs) -> Result<(), OpenError> {
                 bids.push(*b);
             }
         }
-        while let Ok(Some(f)) = flags_sub.receive() {
-            flags.push(*f);
+        for sub in &flags_subs {
+            while let Ok(Some(f)) = sub.receive() {
+                flags.push(*f);
+            }
         }
         let Some(s) = scan.as_deref() else { continue };
         let k = s.step;
@@ -174,7 +182,9 @@ pub fn run(args: &ChildArgs) -> Result<(), OpenError> {
         if let Some(b) = out.bids {
             let _ = bids_pub.send_copy(b);
         }
-        let _ = flags_pub.send_copy(out.flags);
+        if k % run.flag_turns() as u64 == my_turn as u64 {
+            let _ = flags_pub.send_copy(out.flags);
+        }
         let _ = status_pub.send_copy(out.status);
         let cmd = Cmd {
             step: k,

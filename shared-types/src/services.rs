@@ -202,9 +202,35 @@ impl Run {
         self.pubsub(node, "swarm/bids", self.agents, self.agents + 1, 4, true)
     }
 
-    /// `swarm/flags`: every agent's broadcast flags and heartbeat.
-    pub fn flags(&self, node: &Node<Svc>) -> Result<PubSub<Flags>, OpenError> {
-        self.pubsub(node, "swarm/flags", self.agents, self.agents + 1, 4, true)
+    /// Steps between an agent's flags: 1 up to 64 agents, one more per 64 beyond (4 at 256),
+    /// the agents taking turns. Every agent takes in every other's flags, one receive each
+    /// (0.4 us at 64 agents, 1.2 us at 256, where a receive also looks through 256
+    /// publishers): every step at 256 agents that is 0.3 ms an agent-step, and 256 of them
+    /// more than two cores have in a 20 ms step.
+    pub fn flag_turns(&self) -> usize {
+        self.agents.div_ceil(64).max(1)
+    }
+
+    /// The turn of robot `robot`: it sends its flags at the steps `k` with
+    /// `k % flag_turns() == turn`, on `swarm/flags/<turn>`.
+    pub fn flag_turn_of(&self, robot: usize) -> usize {
+        let n = self.flag_turns();
+        (n - robot % n) % n
+    }
+
+    /// `swarm/flags/<turn>`: the broadcast flags and heartbeats of the agents whose turn
+    /// ([`Run::flag_turn_of`]) it is; every agent subscribes to every turn's. A service a
+    /// turn, so that a receive looks only through the publishers that sent at one step.
+    pub fn flags(&self, node: &Node<Svc>, turn: usize) -> Result<PubSub<Flags>, OpenError> {
+        let publishers = self.agents.div_ceil(self.flag_turns()).max(1);
+        self.pubsub(
+            node,
+            &format!("swarm/flags/{turn}"),
+            publishers,
+            self.agents + 1,
+            4,
+            true,
+        )
     }
 
     /// `world/control`: the launcher tells world-sim that the events of a step are done (it
@@ -223,5 +249,30 @@ impl Run {
             4 * TRUTH_BUFFER,
             true,
         )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn flags_take_turns_beyond_64_agents_as_many_each_step() {
+        assert_eq!(Run::new("t", 3).flag_turns(), 1);
+        assert_eq!(Run::new("t", 64).flag_turns(), 1);
+        assert_eq!(Run::new("t", 65).flag_turns(), 2);
+        let run = Run::new("t", 256);
+        assert_eq!(run.flag_turns(), 4);
+        // Robot 1 sends at steps 3, 7, 11 (turn 3); robot 4 at 0, 4, 8.
+        assert_eq!(run.flag_turn_of(1), 3);
+        assert_eq!(run.flag_turn_of(4), 0);
+        assert_eq!(run.flag_turn_of(6), 2);
+        // Each turn has a quarter of the robots: its service's publisher limit holds them.
+        for t in 0..4 {
+            let n = (0..256).filter(|&r| run.flag_turn_of(r) == t).count();
+            assert_eq!(n, 64);
+            assert!(n <= 256usize.div_ceil(run.flag_turns()));
+        }
+        assert!((0..10).all(|r| Run::new("t", 10).flag_turn_of(r) == 0));
     }
 }

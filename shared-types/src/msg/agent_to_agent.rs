@@ -1,4 +1,4 @@
-//! `swarm/bids` and `swarm/flags`: between agents. The only way an agent hears of the others.
+//! `swarm/bids` and `swarm/flags/<turn>`: between agents. The only way an agent hears of the others.
 
 use iceoryx2::prelude::ZeroCopySend;
 

@@ -332,10 +332,7 @@ impl Flags {
     fn open(id: &str, peers: &str) -> BenchResult<Self> {
         let bad = || format!("--peers {peers}: expected I/N with I < N");
         let (i, n) = peers.split_once('/').ok_or_else(bad)?;
-        let (i, n): (usize, usize) = (
-            i.parse().map_err(|_| bad())?,
-            n.parse().map_err(|_| bad())?,
-        );
+        let (i, n): (usize, usize) = (i.parse().map_err(|_| bad())?, n.parse().map_err(|_| bad())?);
         let base = id
             .strip_suffix(&format!("-{i}"))
             .filter(|_| i < n)
