@@ -67,6 +67,7 @@ pub(super) enum End {
     Scan {
         tx: Publisher<Svc, Scan, ()>,
         rx: Subscriber<Svc, Scan, ()>,
+        msg: Box<Scan>,
         wake_tx: Notifier<Svc>,
         wake_rx: Listener<Svc>,
         wait: Wait,
@@ -75,6 +76,7 @@ pub(super) enum End {
     Raw {
         tx: Publisher<Svc, Raw, ()>,
         rx: Subscriber<Svc, Raw, ()>,
+        msg: Box<Raw>,
         wake_tx: Notifier<Svc>,
         wake_rx: Listener<Svc>,
         wait: Wait,
@@ -84,6 +86,7 @@ pub(super) enum End {
         sock: UnixDatagram,
         peer: PathBuf,
         own: PathBuf,
+        msg: Box<Raw>,
     },
 }
 
@@ -136,9 +139,15 @@ impl End {
                     .create()
                     .port()
                     .map_err(|x| x.to_string())?;
+                let mut msg = Box::new(Scan {
+                    beams: 360,
+                    ..Scan::default()
+                });
+                msg.ranges_m.iter_mut().for_each(|r| *r = 1.0);
                 Ok(End::Scan {
                     tx,
                     rx,
+                    msg,
                     wake_tx,
                     wake_rx,
                     wait,
@@ -182,6 +191,7 @@ impl End {
                 Ok(End::Raw {
                     tx,
                     rx,
+                    msg: Box::new([1; PAYLOAD_BYTES]),
                     wake_tx,
                     wake_rx,
                     wait,
@@ -196,40 +206,50 @@ impl End {
                     UnixDatagram::bind(&own).map_err(|x| format!("{}: {x}", own.display()))?;
                 sock.set_nonblocking(wait == Wait::Polling)
                     .map_err(|x| x.to_string())?;
-                Ok(End::Unix { sock, peer, own })
+                Ok(End::Unix {
+                    sock,
+                    peer,
+                    own,
+                    msg: Box::new([1; PAYLOAD_BYTES]),
+                })
             }
         }
     }
 
-    /// Sends message `seq` (a whole scan-sized payload); false if it could not go.
+    /// Sends message `seq` (a whole scan-sized payload, made once: what is measured is the
+    /// transport, one copy of it into the shared memory or the socket); false if it could not
+    /// go.
     pub(super) fn send(&mut self, seq: u64) -> bool {
         match self {
             End::Scan {
-                tx, wake_tx, wait, ..
+                tx,
+                wake_tx,
+                wait,
+                msg,
+                ..
             } => {
-                let mut s = Scan {
-                    step: seq,
-                    beams: 360,
-                    ..Scan::default()
-                };
-                s.ranges_m.iter_mut().for_each(|r| *r = 1.0);
-                let ok = tx.send_copy(s).is_ok();
+                msg.step = seq;
+                let ok = send_in_place(tx, msg);
                 wake(wake_tx, *wait);
                 ok
             }
             End::Raw {
-                tx, wake_tx, wait, ..
+                tx,
+                wake_tx,
+                wait,
+                msg,
+                ..
             } => {
-                let mut b = [1u8; PAYLOAD_BYTES];
-                b[..8].copy_from_slice(&seq.to_le_bytes());
-                let ok = tx.send_copy(b).is_ok();
+                msg[..8].copy_from_slice(&seq.to_le_bytes());
+                let ok = send_in_place(tx, msg);
                 wake(wake_tx, *wait);
                 ok
             }
-            End::Unix { sock, peer, .. } => {
-                let mut b = [1u8; PAYLOAD_BYTES];
-                b[..8].copy_from_slice(&seq.to_le_bytes());
-                sock.send_to(&b, &*peer).is_ok()
+            End::Unix {
+                sock, peer, msg, ..
+            } => {
+                msg[..8].copy_from_slice(&seq.to_le_bytes());
+                sock.send_to(&msg[..], &*peer).is_ok()
             }
         }
     }
@@ -269,6 +289,18 @@ impl End {
             }
         }
     }
+}
+
+/// Copies `msg` straight into a loaned sample and sends it: one copy, as a socket makes one
+/// into the kernel (`send_copy` takes the payload by value, a copy through the stack more).
+fn send_in_place<T: ZeroCopySend + core::fmt::Debug + Copy + 'static>(
+    tx: &Publisher<Svc, T, ()>,
+    msg: &T,
+) -> bool {
+    let Ok(sample) = tx.loan_uninit() else {
+        return false;
+    };
+    sample.write_payload(*msg).send().is_ok()
 }
 
 /// The sequence number at the head of a raw payload.
