@@ -44,15 +44,17 @@ pub fn bin_dir() -> PathBuf {
 /// Starts `binary` from `dir` with `args`. The child gets SIGTERM if the launcher dies, so a
 /// launcher killed with SIGKILL leaves no process behind.
 pub fn spawn(dir: &Path, binary: &str, args: &[String]) -> Result<Child, LaunchError> {
-    spawn_logged(dir, binary, args, Stdio::inherit())
+    spawn_logged(dir, binary, args, Stdio::inherit(), None)
 }
 
-/// As [`spawn`], with the child's stderr going to `stderr` (a log file, say).
+/// As [`spawn`], with the child's stderr going to `stderr` (a log file, say), and, with
+/// `cpu`, the child and everything it starts kept on that CPU.
 pub fn spawn_logged(
     dir: &Path,
     binary: &str,
     args: &[String],
     stderr: Stdio,
+    cpu: Option<usize>,
 ) -> Result<Child, LaunchError> {
     let path = dir.join(binary);
     if !path.is_file() {
@@ -76,6 +78,12 @@ pub fn spawn_logged(
             if libc::getppid() != parent {
                 libc::_exit(1);
             }
+            if let Some(c) = cpu {
+                // Best effort: a CPU taken away meanwhile leaves the child where it was.
+                let mut set: libc::cpu_set_t = core::mem::zeroed();
+                libc::CPU_SET(c, &mut set);
+                libc::sched_setaffinity(0, core::mem::size_of::<libc::cpu_set_t>(), &set);
+            }
             Ok(())
         });
     }
@@ -83,6 +91,28 @@ pub fn spawn_logged(
         binary: path,
         reason: e.to_string(),
     })
+}
+
+/// The CPUs this process may run on (empty if that cannot be told).
+pub fn allowed_cpus() -> Vec<usize> {
+    #[cfg(target_os = "linux")]
+    unsafe {
+        let mut set: libc::cpu_set_t = core::mem::zeroed();
+        if libc::sched_getaffinity(0, core::mem::size_of::<libc::cpu_set_t>(), &mut set) == 0 {
+            return (0..libc::CPU_SETSIZE as usize)
+                .filter(|&c| libc::CPU_ISSET(c, &set))
+                .collect();
+        }
+    }
+    vec![]
+}
+
+/// The CPU for the next job: the one of `cpus` running the fewest of `busy` (the CPUs of the
+/// jobs under way), the first of equals; `None` without CPUs.
+pub fn least_busy_cpu(cpus: &[usize], busy: &[usize]) -> Option<usize> {
+    cpus.iter()
+        .copied()
+        .min_by_key(|c| busy.iter().filter(|b| *b == c).count())
 }
 
 /// Sends `signal` to a child that has not been reaped.
@@ -127,5 +157,26 @@ pub fn stop_all(children: &mut [Child], grace: Duration) {
     for c in running {
         let _ = c.kill();
         let _ = c.wait();
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_next_job_goes_to_the_least_busy_cpu() {
+        assert_eq!(least_busy_cpu(&[], &[]), None);
+        assert_eq!(least_busy_cpu(&[0, 1], &[]), Some(0));
+        assert_eq!(least_busy_cpu(&[0, 1], &[0]), Some(1));
+        assert_eq!(least_busy_cpu(&[0, 1], &[0, 1]), Some(0));
+        assert_eq!(least_busy_cpu(&[2, 5, 7], &[2, 5, 2]), Some(7));
+    }
+
+    #[test]
+    fn this_process_may_run_somewhere() {
+        let cpus = allowed_cpus();
+        assert!(!cpus.is_empty());
+        assert!(cpus.len() <= std::thread::available_parallelism().map_or(1024, |n| n.get()));
     }
 }

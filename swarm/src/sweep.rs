@@ -89,7 +89,12 @@ pub fn sweep(plan: &Plan) -> Result<SweepOutcome, RunError> {
     let total = queue.len() as u64;
     let bar = progress_bar(total, plan.progress);
     let (tx, rx) = mpsc::channel::<(usize, std::io::Result<ExitStatus>)>();
-    let mut running: HashMap<usize, (Trial, u32)> = HashMap::new();
+    // Trial id -> the trial, its pid and its CPU.
+    let mut running: HashMap<usize, (Trial, u32, Option<usize>)> = HashMap::new();
+    // Each trial on a CPU of its own (all of its processes): in lockstep a step is mostly
+    // wake-ups, and one from a process on the same CPU costs a few us where one from the
+    // other CPU costs 35 (8 funnel trials two at a time: 2.2 s pinned, 4.0 s not).
+    let cpus = launch::allowed_cpus();
     let mut next_id = 0usize;
     let mut outcomes: Vec<Outcome> = vec![];
     let mut interrupted = false;
@@ -97,7 +102,7 @@ pub fn sweep(plan: &Plan) -> Result<SweepOutcome, RunError> {
     loop {
         if termination_requested() && !interrupted {
             interrupted = true;
-            for (_, pid) in running.values() {
+            for (_, pid, _) in running.values() {
                 unsafe {
                     libc::kill(*pid as libc::pid_t, libc::SIGTERM);
                 }
@@ -107,15 +112,18 @@ pub fn sweep(plan: &Plan) -> Result<SweepOutcome, RunError> {
             let Some(t) = queue.pop_front() else { break };
             let id = next_id;
             next_id += 1;
+            let busy: Vec<usize> = running.values().filter_map(|r| r.2).collect();
+            let cpu = launch::least_busy_cpu(&cpus, &busy);
             match start(
                 plan,
                 &t,
                 &format!("{}-{id}", plan.run_prefix),
                 id,
+                cpu,
                 tx.clone(),
             ) {
                 Ok(pid) => {
-                    running.insert(id, (t, pid));
+                    running.insert(id, (t, pid, cpu));
                 }
                 Err(e) => {
                     // The launcher itself cannot be started: no trial can run.
@@ -130,7 +138,7 @@ pub fn sweep(plan: &Plan) -> Result<SweepOutcome, RunError> {
         let Ok((id, status)) = rx.recv_timeout(POLL) else {
             continue;
         };
-        let Some((t, _)) = running.remove(&id) else {
+        let Some((t, _, _)) = running.remove(&id) else {
             continue;
         };
         if interrupted {
@@ -221,12 +229,14 @@ fn settle(t: Trial, result: Result<RunFacts, String>) -> Settled {
     }
 }
 
-/// Starts trial `t` as a `swarm run` of its own; a thread reports its exit on `tx`. Its pid.
+/// Starts trial `t` as a `swarm run` of its own, on CPU `cpu` if given; a thread reports its
+/// exit on `tx`. Its pid.
 fn start(
     plan: &Plan,
     t: &Trial,
     run_id: &str,
     id: usize,
+    cpu: Option<usize>,
     tx: mpsc::Sender<(usize, std::io::Result<ExitStatus>)>,
 ) -> Result<u32, LaunchError> {
     let dir = t.dir(&plan.out_dir);
@@ -255,7 +265,7 @@ fn start(
     let log = std::fs::File::create(dir.join("stderr.log"))
         .map(Stdio::from)
         .unwrap_or_else(|_| Stdio::null());
-    let mut child = launch::spawn_logged(&plan.bin_dir, "swarm", &args, log)?;
+    let mut child = launch::spawn_logged(&plan.bin_dir, "swarm", &args, log, cpu)?;
     let pid = child.id();
     // Waiting blocks a thread per trial; the sweep waits on the channel.
     std::thread::spawn(move || {
