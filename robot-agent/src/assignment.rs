@@ -119,9 +119,11 @@ impl Assignment {
         match (from_fp, keep(0)) {
             (1.., Some(fl)) => {
                 let mut a = Self::with_leader(self.kind, self.spacing_m, left, fl);
+                // `from_fp` comes from another agent's flags: in realtime, with agents falling
+                // behind, its view may hold more FPs than this one.
                 for fp in 1..from_fp.min(left) {
                     a.robot_of_fp[fp] = keep(fp);
-                    a.cost_of_fp[fp] = self.cost_of_fp[fp];
+                    a.cost_of_fp[fp] = self.cost_of_fp.get(fp).copied().unwrap_or(0.0);
                 }
                 if a.robot_of_fp.iter().all(Option::is_some) {
                     a.phase = Phase::Done;
@@ -567,6 +569,14 @@ mod tests {
         assert_eq!(r.shape.len(), 6);
         assert_eq!(r.robot_of_fp[..4], [Some(0), Some(1), Some(2), None]);
         assert_eq!(r.open_fps()[0], 3);
+        // A request from beyond this view's FPs (another agent's view, with more members):
+        // the FPs this view has are kept, the rest open; no index out of range.
+        let r = a.rebuilt(7, &[0, 1, 2, 3, 4, 5, 6, 7]);
+        assert_eq!(r.shape.len(), 8);
+        assert_eq!(
+            r.robot_of_fp[..6],
+            [Some(0), Some(1), Some(2), Some(3), Some(4), None]
+        );
     }
 
     #[test]
