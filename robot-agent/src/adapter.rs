@@ -18,7 +18,7 @@ use shared_types::msg::world_to_agent::Scan;
 use shared_types::msg::READY_STEP;
 use shared_types::process::{termination_requested, ChildArgs};
 use shared_types::scenario::Mode;
-use shared_types::services::{create_node, OpenError, PortResult, Run};
+use shared_types::services::{create_agent_node, OpenError, PortResult, Run};
 use std::collections::VecDeque;
 use std::time::Duration;
 
@@ -42,7 +42,7 @@ pub fn run(args: &ChildArgs) -> Result<(), OpenError> {
         std::process::exit(2);
     };
     let run = Run::new(&args.run_id, scenario.capacity());
-    let node = create_node(&args.run_id, &format!("agent-{me}"))?;
+    let node = create_agent_node(&args.run_id, me)?;
     let scan_sub = run.scan(&node, me)?.subscriber_builder().create().port()?;
     let wake = run.wake(&node, me)?.listener_builder().create().port()?;
     let cmd_pub = run.cmd(&node, me)?.publisher_builder().create().port()?;

@@ -9,6 +9,7 @@ use crate::msg::tracker_to_agent::Markers;
 use crate::msg::world_to_agent::Scan;
 use crate::msg::world_to_observers::Truth;
 use core::fmt;
+use iceoryx2::config::Config;
 use iceoryx2::node::{Node, NodeBuilder};
 use iceoryx2::prelude::{ipc, LogLevel, NodeName, ServiceName, ZeroCopySend};
 use iceoryx2::service::port_factory::{event, publish_subscribe};
@@ -72,7 +73,27 @@ pub fn quiet_iceoryx2() {
 
 /// Creates this process's node, named `<run-id>/<role>` so that a run's nodes can be found.
 pub fn create_node(run_id: &str, role: &str) -> Result<Node<Svc>, OpenError> {
+    // Quiet before the first look at the config, which warns when it finds no file.
     quiet_iceoryx2();
+    node_with(run_id, role, Config::global_config())
+}
+
+/// Creates agent `robot`'s node. Unlike the other processes', it does not look for dead nodes
+/// when it is created, when it opens a service or when it ends: iceoryx2 does that by reading
+/// every node's (at creation) or every attached node's (at each open) details, so with N
+/// agents each agent read about 8 N of them as it started (at 256 agents most of a 40 s start).
+/// The launcher cleans up dead nodes before a run's services exist and after they are gone,
+/// and no agent's services are shared with an earlier run (their names hold the run id).
+pub fn create_agent_node(run_id: &str, robot: usize) -> Result<Node<Svc>, OpenError> {
+    quiet_iceoryx2();
+    let mut config = Config::global_config().clone();
+    config.global.service.cleanup_dead_nodes_on_open = false;
+    config.global.node.cleanup_dead_nodes_on_creation = false;
+    config.global.node.cleanup_dead_nodes_on_destruction = false;
+    node_with(run_id, &format!("agent-{robot}"), &config)
+}
+
+fn node_with(run_id: &str, role: &str, config: &Config) -> Result<Node<Svc>, OpenError> {
     // iceoryx2 installs its SIGINT/SIGTERM handler on the first ask: ask before the node exists,
     // or a signal that arrives before the process first looks would kill it with the node held.
     let _ = crate::process::termination_requested();
@@ -80,6 +101,7 @@ pub fn create_node(run_id: &str, role: &str) -> Result<Node<Svc>, OpenError> {
     let node_name = NodeName::new(&name).map_err(|_| OpenError::BadName(name.clone()))?;
     NodeBuilder::new()
         .name(&node_name)
+        .config(config)
         .create::<Svc>()
         .map_err(|e| OpenError::Node(format!("{e:?}")))
 }

@@ -189,3 +189,27 @@ fn a_run_terminated_while_starting_leaves_nothing() {
         nothing_left_but_the_report(&id, &out);
     }
 }
+
+/// A run that goes well says nothing on stderr: no iceoryx2 warning (it warns when it finds no
+/// config file unless told its log level before its first look at the config), from any of the
+/// run's processes.
+#[test]
+fn a_quiet_run_prints_nothing_on_stderr() {
+    let (id, out) = unique("quiet");
+    let out_s = out.display().to_string();
+    let o = swarm_tests::swarm(
+        &[
+            "run",
+            "scenarios/open.toml",
+            "--out",
+            &out_s,
+            "--run-id",
+            &id,
+            "--quiet",
+        ],
+        Duration::from_secs(120),
+    );
+    assert_eq!(o.status.code(), Some(0));
+    assert_eq!(String::from_utf8_lossy(&o.stderr), "");
+    nothing_left_but_the_report(&id, &out);
+}
