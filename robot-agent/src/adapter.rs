@@ -51,13 +51,13 @@ pub fn run(args: &ChildArgs) -> Result<(), OpenError> {
     let bids_service = run.bids(&node)?;
     let bids_pub = bids_service.publisher_builder().create().port()?;
     let bids_sub = bids_service.subscriber_builder().create().port()?;
-    let my_turn = run.flag_turn_of(me);
+    let (turns, my_turn) = (run.flag_turns() as u64, run.flag_turn_of(me) as u64);
     let flags_pub = run
-        .flags(&node, my_turn)?
+        .flags(&node, my_turn as usize)?
         .publisher_builder()
         .create()
         .port()?;
-    let flags_subs = (0..run.flag_turns())
+    let flags_subs = (0..turns as usize)
         .map(|t| run.flags(&node, t)?.subscriber_builder().create().port())
         .collect::<Result<Vec<_>, _>>()?;
     let status_pub = run.status(&node, me)?.publisher_builder().create().port()?;
@@ -182,7 +182,7 @@ pub fn run(args: &ChildArgs) -> Result<(), OpenError> {
         if let Some(b) = out.bids {
             let _ = bids_pub.send_copy(b);
         }
-        if k % run.flag_turns() as u64 == my_turn as u64 {
+        if k % turns == my_turn {
             let _ = flags_pub.send_copy(out.flags);
         }
         let _ = status_pub.send_copy(out.status);

@@ -94,12 +94,14 @@ pub fn run_report(scenario: &str, tag: &str, extra: &[&str]) -> (Value, String, 
         o.status,
         String::from_utf8_lossy(&o.stderr)
     );
-    let text = std::fs::read_to_string(out.join("report.json")).expect("report.json written");
-    (
-        serde_json::from_str(&text).expect("report.json is JSON"),
-        id,
-        out,
-    )
+    (read_json(&out.join("report.json")), id, out)
+}
+
+/// A JSON file a process wrote.
+pub fn read_json(path: &std::path::Path) -> Value {
+    let text = std::fs::read_to_string(path)
+        .unwrap_or_else(|e| panic!("{} not written: {e}", path.display()));
+    serde_json::from_str(&text).unwrap_or_else(|e| panic!("{}: not JSON: {e}", path.display()))
 }
 
 /// Starts `swarm ARGS` from the project root without waiting, stdout and stderr piped.

@@ -2,7 +2,7 @@
 //! sense (no wall-clock limits: the machine is shared), and nothing of its runs is left.
 
 use std::time::Duration;
-use swarm_tests::{leftovers_of_runs, root, swarm, unique};
+use swarm_tests::{leftovers_of_runs, read_json, root, swarm, unique};
 
 #[test]
 fn bench_writes_every_transport_and_loop_figure() {
@@ -25,12 +25,8 @@ fn bench_writes_every_transport_and_loop_figure() {
         Duration::from_secs(600),
     );
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let text = std::fs::read_to_string(out.join("bench.json")).expect("bench.json");
-    let doc: serde_json::Value = serde_json::from_str(&text).unwrap();
-    let schema: serde_json::Value = serde_json::from_str(
-        &std::fs::read_to_string(root().join("tests/contract/bench.schema.json")).unwrap(),
-    )
-    .unwrap();
+    let doc = read_json(&out.join("bench.json"));
+    let schema = read_json(&root().join("tests/contract/bench.schema.json"));
     let v = jsonschema::validator_for(&schema).unwrap();
     assert!(v.is_valid(&doc), "bench.json against the schema: {doc:#}");
     let t = doc["transport"].as_array().unwrap();

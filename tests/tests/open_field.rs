@@ -2,13 +2,10 @@
 //! collision and keeps close to its FPs; the report follows the contract; nothing is left.
 
 use serde_json::Value;
-use swarm_tests::{leftovers, root, run_report};
+use swarm_tests::{leftovers, read_json, root, run_report};
 
 fn schema_check(report: &Value) {
-    let schema: Value = serde_json::from_str(
-        &std::fs::read_to_string(root().join("tests/contract/report.schema.json")).unwrap(),
-    )
-    .unwrap();
+    let schema = read_json(&root().join("tests/contract/report.schema.json"));
     let v = jsonschema::validator_for(&schema).expect("valid schema");
     let errors: Vec<String> = v
         .iter_errors(report)

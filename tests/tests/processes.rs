@@ -27,7 +27,7 @@ fn nothing_left_but_the_report(id: &str, out: &std::path::Path) -> serde_json::V
     assert!(left.is_empty(), "processes left: {left:?}");
     let left = leftovers(id);
     assert!(left.is_empty(), "iceoryx2 resources left: {left:?}");
-    serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap()
+    swarm_tests::read_json(&out.join("report.json"))
 }
 
 fn interrupted_realtime_run(signal: i32, tag: &str) {

@@ -4,12 +4,8 @@
 use serde_json::Value;
 use std::time::{Duration, Instant};
 use swarm_tests::{
-    leftovers_of_runs, processes_with, start_swarm, swarm, unique, wait_with_watchdog,
+    leftovers_of_runs, processes_with, read_json, start_swarm, swarm, unique, wait_with_watchdog,
 };
-
-fn read_json(p: &std::path::Path) -> Value {
-    serde_json::from_str(&std::fs::read_to_string(p).expect("file written")).expect("JSON")
-}
 
 #[test]
 fn a_sweep_tables_the_trials_reports() {

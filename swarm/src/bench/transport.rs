@@ -11,7 +11,7 @@ use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::*;
 use shared_types::msg::world_to_agent::Scan;
-use shared_types::services::{create_node, PortResult, Run, Svc};
+use shared_types::services::{create_node, OpenError, PortResult, Run, Svc};
 use std::os::unix::net::UnixDatagram;
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
@@ -64,30 +64,103 @@ pub type BenchResult<T> = Result<T, String>;
 
 /// One end of a ping-pong: sends on one channel, receives on the other.
 pub(super) enum End {
-    Scan {
-        tx: Publisher<Svc, Scan, ()>,
-        rx: Subscriber<Svc, Scan, ()>,
-        msg: Box<Scan>,
-        wake_tx: Notifier<Svc>,
-        wake_rx: Listener<Svc>,
-        wait: Wait,
-        _node: Node<Svc>,
-    },
-    Raw {
-        tx: Publisher<Svc, Raw, ()>,
-        rx: Subscriber<Svc, Raw, ()>,
-        msg: Box<Raw>,
-        wake_tx: Notifier<Svc>,
-        wake_rx: Listener<Svc>,
-        wait: Wait,
-        _node: Node<Svc>,
-    },
+    Scan(Shm<Scan>),
+    Raw(Shm<Raw>),
     Unix {
         sock: UnixDatagram,
         peer: PathBuf,
         own: PathBuf,
         msg: Box<Raw>,
     },
+}
+
+/// An end over iceoryx2: a publish-subscribe service each way, an event each way beside it,
+/// and the message it sends, made once.
+pub(super) struct Shm<T: Message> {
+    tx: Publisher<Svc, T, ()>,
+    rx: Subscriber<Svc, T, ()>,
+    wake_tx: Notifier<Svc>,
+    wake_rx: Listener<Svc>,
+    wait: Wait,
+    msg: Box<T>,
+    _node: Node<Svc>,
+}
+
+/// A payload that carries the ping's sequence number.
+pub(super) trait Message: ZeroCopySend + core::fmt::Debug + Copy + 'static {
+    fn set_seq(&mut self, seq: u64);
+    fn seq(&self) -> Option<u64>;
+}
+
+impl Message for Scan {
+    fn set_seq(&mut self, seq: u64) {
+        self.step = seq;
+    }
+    fn seq(&self) -> Option<u64> {
+        Some(self.step)
+    }
+}
+
+impl Message for Raw {
+    fn set_seq(&mut self, seq: u64) {
+        self[..8].copy_from_slice(&seq.to_le_bytes());
+    }
+    fn seq(&self) -> Option<u64> {
+        seq_of(&self[..])
+    }
+}
+
+impl<T: Message> Shm<T> {
+    /// Sends `seq` with one copy of the message, straight into a loaned sample (as a socket
+    /// makes one into the kernel; `send_copy` takes the payload by value, a copy through the
+    /// stack more), and wakes a receiver that blocks.
+    fn send(&mut self, seq: u64) -> bool {
+        self.msg.set_seq(seq);
+        let ok = match self.tx.loan_uninit() {
+            Ok(sample) => sample.write_payload(*self.msg).send().is_ok(),
+            Err(_) => false,
+        };
+        // One that polls needs no wake-up (nor its system call).
+        if self.wait == Wait::Blocking {
+            let _ = self.wake_tx.notify();
+        }
+        ok
+    }
+
+    /// The next message's sequence number if one is there; else waits (blocking, until
+    /// `until`) or, polling, returns at once: the caller looks again (iceoryx2's events are
+    /// sockets: looking at one would cost a system call).
+    fn try_recv(&self, until: Instant) -> Option<u64> {
+        if let Ok(Some(s)) = self.rx.receive() {
+            return s.seq();
+        }
+        if self.wait == Wait::Blocking {
+            let left = until.saturating_duration_since(Instant::now());
+            let _ = self.wake_rx.timed_wait(|_| {}, left);
+        }
+        None
+    }
+}
+
+/// The two services of a ping-pong end over our scan service, opened as a run opens them.
+fn scan_end(id: &str, pinger: bool, wait: Wait) -> Result<Shm<Scan>, OpenError> {
+    let (out, inn) = if pinger { (0, 1) } else { (1, 0) };
+    let node = create_node(id, if pinger { "ping" } else { "echo" })?;
+    let run = Run::new(id, 2);
+    let mut msg = Box::new(Scan {
+        beams: 360,
+        ..Scan::default()
+    });
+    msg.ranges_m.iter_mut().for_each(|r| *r = 1.0);
+    Ok(Shm {
+        tx: run.scan(&node, out)?.publisher_builder().create().port()?,
+        rx: run.scan(&node, inn)?.subscriber_builder().create().port()?,
+        wake_tx: run.wake(&node, out)?.notifier_builder().create().port()?,
+        wake_rx: run.wake(&node, inn)?.listener_builder().create().port()?,
+        wait,
+        msg,
+        _node: node,
+    })
 }
 
 impl Drop for End {
@@ -105,56 +178,12 @@ fn sock_path(id: &str, which: &str) -> PathBuf {
 impl End {
     /// `pinger`: the measuring end (sends on channel 0, receives on 1); the echo the other.
     pub(super) fn open(t: Transport, id: &str, pinger: bool, wait: Wait) -> BenchResult<Self> {
-        let (out, inn) = if pinger { (0, 1) } else { (1, 0) };
         match t {
-            Transport::ScanService => {
-                let node = create_node(id, if pinger { "ping" } else { "echo" })
-                    .map_err(|x| x.to_string())?;
-                let run = Run::new(id, 2);
-                let tx = run
-                    .scan(&node, out)
-                    .map_err(|x| x.to_string())?
-                    .publisher_builder()
-                    .create()
-                    .port()
-                    .map_err(|x| x.to_string())?;
-                let rx = run
-                    .scan(&node, inn)
-                    .map_err(|x| x.to_string())?
-                    .subscriber_builder()
-                    .create()
-                    .port()
-                    .map_err(|x| x.to_string())?;
-                let wake_tx = run
-                    .wake(&node, out)
-                    .map_err(|x| x.to_string())?
-                    .notifier_builder()
-                    .create()
-                    .port()
-                    .map_err(|x| x.to_string())?;
-                let wake_rx = run
-                    .wake(&node, inn)
-                    .map_err(|x| x.to_string())?
-                    .listener_builder()
-                    .create()
-                    .port()
-                    .map_err(|x| x.to_string())?;
-                let mut msg = Box::new(Scan {
-                    beams: 360,
-                    ..Scan::default()
-                });
-                msg.ranges_m.iter_mut().for_each(|r| *r = 1.0);
-                Ok(End::Scan {
-                    tx,
-                    rx,
-                    msg,
-                    wake_tx,
-                    wake_rx,
-                    wait,
-                    _node: node,
-                })
-            }
+            Transport::ScanService => scan_end(id, pinger, wait)
+                .map(End::Scan)
+                .map_err(|e| e.to_string()),
             Transport::Iceoryx2Raw => {
+                let (out, inn) = if pinger { (0, 1) } else { (1, 0) };
                 let node = create_node(id, if pinger { "ping" } else { "echo" })
                     .map_err(|x| x.to_string())?;
                 let name = |k: usize| {
@@ -188,15 +217,15 @@ impl End {
                     .listener_builder()
                     .create()
                     .map_err(|x| format!("{x:?}"))?;
-                Ok(End::Raw {
+                Ok(End::Raw(Shm {
                     tx,
                     rx,
-                    msg: Box::new([1; PAYLOAD_BYTES]),
                     wake_tx,
                     wake_rx,
                     wait,
+                    msg: Box::new([1; PAYLOAD_BYTES]),
                     _node: node,
-                })
+                }))
             }
             Transport::UnixDatagram => {
                 let own = sock_path(id, if pinger { "ping" } else { "echo" });
@@ -221,34 +250,12 @@ impl End {
     /// go.
     pub(super) fn send(&mut self, seq: u64) -> bool {
         match self {
-            End::Scan {
-                tx,
-                wake_tx,
-                wait,
-                msg,
-                ..
-            } => {
-                msg.step = seq;
-                let ok = send_in_place(tx, msg);
-                wake(wake_tx, *wait);
-                ok
-            }
-            End::Raw {
-                tx,
-                wake_tx,
-                wait,
-                msg,
-                ..
-            } => {
-                msg[..8].copy_from_slice(&seq.to_le_bytes());
-                let ok = send_in_place(tx, msg);
-                wake(wake_tx, *wait);
-                ok
-            }
+            End::Scan(e) => e.send(seq),
+            End::Raw(e) => e.send(seq),
             End::Unix {
                 sock, peer, msg, ..
             } => {
-                msg[..8].copy_from_slice(&seq.to_le_bytes());
+                msg.set_seq(seq);
                 sock.send_to(&msg[..], &*peer).is_ok()
             }
         }
@@ -258,31 +265,20 @@ impl End {
     fn recv(&mut self, wait: Wait, limit: Duration) -> Option<u64> {
         let until = Instant::now() + limit;
         loop {
-            match self {
-                End::Scan { rx, wake_rx, .. } => {
-                    if let Ok(Some(s)) = rx.receive() {
-                        return Some(s.step);
-                    }
-                    wait_event(wake_rx, wait, until);
-                }
-                End::Raw { rx, wake_rx, .. } => {
-                    if let Ok(Some(s)) = rx.receive() {
-                        return seq_of(&s[..]);
-                    }
-                    wait_event(wake_rx, wait, until);
-                }
+            let got = match self {
+                End::Scan(e) => e.try_recv(until),
+                End::Raw(e) => e.try_recv(until),
                 End::Unix { sock, .. } => {
                     let mut b = [0u8; PAYLOAD_BYTES];
                     if wait == Wait::Blocking {
                         let left = until.saturating_duration_since(Instant::now());
                         let _ = sock.set_read_timeout(Some(left.max(Duration::from_micros(1))));
                     }
-                    if let Ok(n) = sock.recv(&mut b) {
-                        if let Some(seq) = seq_of(&b[..n]) {
-                            return Some(seq);
-                        }
-                    }
+                    sock.recv(&mut b).ok().and_then(|n| seq_of(&b[..n]))
                 }
+            };
+            if got.is_some() {
+                return got;
             }
             if Instant::now() >= until {
                 return None;
@@ -291,36 +287,9 @@ impl End {
     }
 }
 
-/// Copies `msg` straight into a loaned sample and sends it: one copy, as a socket makes one
-/// into the kernel (`send_copy` takes the payload by value, a copy through the stack more).
-fn send_in_place<T: ZeroCopySend + core::fmt::Debug + Copy + 'static>(
-    tx: &Publisher<Svc, T, ()>,
-    msg: &T,
-) -> bool {
-    let Ok(sample) = tx.loan_uninit() else {
-        return false;
-    };
-    sample.write_payload(*msg).send().is_ok()
-}
-
 /// The sequence number at the head of a raw payload.
 fn seq_of(b: &[u8]) -> Option<u64> {
     Some(u64::from_le_bytes(b.get(..8)?.try_into().ok()?))
-}
-
-/// Waits on `event` as `wait` says: blocking until `until`; when polling the caller just
-/// looks again (iceoryx2's events are sockets: looking at one would cost a system call).
-fn wait_event(event: &Listener<Svc>, wait: Wait, until: Instant) {
-    if wait == Wait::Blocking {
-        let _ = event.timed_wait(|_| {}, until.saturating_duration_since(Instant::now()));
-    }
-}
-
-/// Wakes a receiver that blocks; one that polls needs no wake-up (nor its system call).
-fn wake(event: &Notifier<Svc>, wait: Wait) {
-    if wait == Wait::Blocking {
-        let _ = event.notify();
-    }
 }
 
 /// The last message: the echo ends.
@@ -331,7 +300,7 @@ const HELLO: Duration = Duration::from_millis(2);
 /// The echo side (`swarm bench-echo`): sends every message back until the last; with
 /// `peers` (`I/N`) it first takes in the flags the others sent and sends its own to them all.
 pub fn echo(t: Transport, wait: Wait, id: &str, peers: Option<&str>) -> BenchResult<()> {
-    let mut flags = peers.map(|p| Flags::open(id, p)).transpose()?;
+    let mut flags = peers.map(|p| FlagSockets::open(id, p)).transpose()?;
     let mut end = End::open(t, id, false, wait)?;
     let idle = Duration::from_secs(30);
     loop {
@@ -350,7 +319,7 @@ pub fn echo(t: Transport, wait: Wait, id: &str, peers: Option<&str>) -> BenchRes
 
 /// The flags of a control loop over Unix datagram sockets: a socket of its own that the other
 /// agents send their flags to, and theirs.
-struct Flags {
+struct FlagSockets {
     sock: UnixDatagram,
     own: PathBuf,
     others: Vec<PathBuf>,
@@ -359,7 +328,7 @@ struct Flags {
 /// The size of the agents' flags message.
 const FLAGS_BYTES: usize = core::mem::size_of::<shared_types::msg::agent_to_agent::Flags>();
 
-impl Flags {
+impl FlagSockets {
     /// Agent `i` of `n` (`peers` = "I/N"), whose id is `<base>-<i>`.
     fn open(id: &str, peers: &str) -> BenchResult<Self> {
         let bad = || format!("--peers {peers}: expected I/N with I < N");
@@ -377,7 +346,7 @@ impl Flags {
             .filter(|&j| j != i)
             .map(|j| sock_path(&format!("{base}-{j}"), "flags"))
             .collect();
-        Ok(Flags { sock, own, others })
+        Ok(FlagSockets { sock, own, others })
     }
 
     /// Takes in what has come, then sends to every other agent (one that is not up yet misses
@@ -392,7 +361,7 @@ impl Flags {
     }
 }
 
-impl Drop for Flags {
+impl Drop for FlagSockets {
     fn drop(&mut self) {
         let _ = std::fs::remove_file(&self.own);
     }
