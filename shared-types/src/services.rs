@@ -25,6 +25,12 @@ const OBSERVERS: usize = 3;
 const NON_AGENTS: usize = 4;
 /// Steps the launcher may fall behind world-sim before world-sim waits for it.
 pub const TRUTH_BUFFER: usize = 64;
+/// The largest event id of our events: they all notify with the default, 0.
+const EVENT_ID_MAX: usize = 1;
+/// Steps between two wake-ups of the launcher: it takes in every step's truth, but a wake-up
+/// costs more than the rest of its step, and with few robots on one CPU it is the world's.
+pub const OBSERVER_WAKE_STEPS: u64 = 16;
+const _: () = assert!(OBSERVER_WAKE_STEPS as usize * 2 <= TRUTH_BUFFER);
 
 /// What went wrong opening a service or a node.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -174,6 +180,9 @@ impl Run {
         let name = self.service_name(suffix)?;
         node.service_builder(&name)
             .event()
+            // Every wait looks at every event id's counter (iceoryx2's default: 256 of them,
+            // 2 us a wait); ours notify only with the default id, 0.
+            .event_id_max_value(EVENT_ID_MAX)
             .max_notifiers(notifiers)
             .max_listeners(listeners)
             .max_nodes(self.max_nodes())
@@ -189,9 +198,16 @@ impl Run {
         self.pubsub(node, "world/truth", 1, 1 + OBSERVERS, TRUTH_BUFFER, false)
     }
 
-    /// Event beside `world/truth`: wakes the tracker and the launcher.
+    /// Event beside `world/truth` for the launcher (and a spare observer): world-sim notifies
+    /// it every [`OBSERVER_WAKE_STEPS`] steps, and at every step an observer acts on (a
+    /// robot killed or added, the end).
     pub fn truth_event(&self, node: &Node<Svc>) -> Result<Event, OpenError> {
-        self.event(node, "world/truth", 1, 1 + OBSERVERS)
+        self.event(node, "world/truth", 1, OBSERVERS)
+    }
+
+    /// Event `tracker/wake`: wakes the tracker with every `world/truth`.
+    pub fn tracker_wake(&self, node: &Node<Svc>) -> Result<Event, OpenError> {
+        self.event(node, "tracker/wake", 1, 1)
     }
 
     /// `robot/<i>/scan`: the laser scan of robot i.

@@ -47,6 +47,16 @@ pub fn spawn(dir: &Path, binary: &str, args: &[String]) -> Result<Child, LaunchE
     spawn_logged(dir, binary, args, Stdio::inherit(), None)
 }
 
+/// As [`spawn`], the child kept on `cpu` if given.
+pub fn spawn_on(
+    dir: &Path,
+    binary: &str,
+    args: &[String],
+    cpu: Option<usize>,
+) -> Result<Child, LaunchError> {
+    spawn_logged(dir, binary, args, Stdio::inherit(), cpu)
+}
+
 /// As [`spawn`], with the child's stderr going to `stderr` (a log file, say), and, with
 /// `cpu`, the child and everything it starts kept on that CPU.
 pub fn spawn_logged(
@@ -115,6 +125,84 @@ pub fn least_busy_cpu(cpus: &[usize], busy: &[usize]) -> Option<usize> {
         .min_by_key(|c| busy.iter().filter(|b| *b == c).count())
 }
 
+/// Lockstep runs of at most this many agents keep world-sim, the tracker and the agents on one
+/// CPU: each of their wake-ups hands the step on to the next process, and on this kind of
+/// machine (a VM) waking a process on the other CPU costs 35 us, on the same one a few. From
+/// about 8 agents on, the agents' work needs both CPUs more than it saves on wake-ups.
+pub const ONE_CPU_AGENTS: usize = 6;
+
+/// Where a run's processes go: world-sim, the tracker and the agents on `children`, the
+/// launcher (which takes in every step, but is woken only every few) on `launcher`.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Placement {
+    pub children: usize,
+    pub launcher: Vec<usize>,
+}
+
+/// The placement of a run of `agents` agents, from the CPUs this process may use and the one
+/// it is on (the scheduler's choice, which spreads runs started side by side); `None`: leave
+/// it to the scheduler (realtime, too many agents, a single CPU).
+pub fn placement(
+    lockstep: bool,
+    agents: usize,
+    allowed: &[usize],
+    here: Option<usize>,
+) -> Option<Placement> {
+    if !lockstep || agents > ONE_CPU_AGENTS || allowed.len() < 2 {
+        return None;
+    }
+    let children = here.filter(|c| allowed.contains(c)).unwrap_or(allowed[0]);
+    let launcher = allowed.iter().copied().filter(|&c| c != children).collect();
+    Some(Placement { children, launcher })
+}
+
+/// The CPU this thread is running on.
+pub fn current_cpu() -> Option<usize> {
+    #[cfg(target_os = "linux")]
+    {
+        let c = unsafe { libc::sched_getcpu() };
+        if c >= 0 {
+            return Some(c as usize);
+        }
+    }
+    None
+}
+
+/// This thread kept on `cpus` until the guard is dropped, when it gets its CPUs back.
+pub struct Pinned {
+    #[cfg(target_os = "linux")]
+    before: libc::cpu_set_t,
+}
+
+/// Keeps this thread on `cpus` (best effort: `None` if the OS refuses).
+pub fn pin_this_thread(cpus: &[usize]) -> Option<Pinned> {
+    #[cfg(target_os = "linux")]
+    unsafe {
+        let size = core::mem::size_of::<libc::cpu_set_t>();
+        let mut before: libc::cpu_set_t = core::mem::zeroed();
+        if libc::sched_getaffinity(0, size, &mut before) != 0 {
+            return None;
+        }
+        let mut set: libc::cpu_set_t = core::mem::zeroed();
+        cpus.iter().for_each(|&c| libc::CPU_SET(c, &mut set));
+        if libc::sched_setaffinity(0, size, &set) != 0 {
+            return None;
+        }
+        return Some(Pinned { before });
+    }
+    #[allow(unreachable_code)]
+    None
+}
+
+impl Drop for Pinned {
+    fn drop(&mut self) {
+        #[cfg(target_os = "linux")]
+        unsafe {
+            libc::sched_setaffinity(0, core::mem::size_of::<libc::cpu_set_t>(), &self.before);
+        }
+    }
+}
+
 /// Sends `signal` to a child that has not been reaped.
 pub fn signal(child: &Child, signal: i32) {
     unsafe {
@@ -171,6 +259,44 @@ mod tests {
         assert_eq!(least_busy_cpu(&[0, 1], &[0]), Some(1));
         assert_eq!(least_busy_cpu(&[0, 1], &[0, 1]), Some(0));
         assert_eq!(least_busy_cpu(&[2, 5, 7], &[2, 5, 2]), Some(7));
+    }
+
+    #[test]
+    fn few_lockstep_agents_share_a_cpu_and_the_launcher_goes_elsewhere() {
+        let p = placement(true, 3, &[0, 1], Some(1)).expect("placed");
+        assert_eq!(p.children, 1);
+        assert_eq!(p.launcher, vec![0]);
+        assert_eq!(
+            placement(true, ONE_CPU_AGENTS, &[2, 5, 7], Some(5)),
+            Some(Placement {
+                children: 5,
+                launcher: vec![2, 7]
+            })
+        );
+        // On a CPU it may not use (or none known): the first it may.
+        assert_eq!(
+            placement(true, 3, &[2, 3], Some(0)).map(|p| p.children),
+            Some(2)
+        );
+        assert_eq!(
+            placement(true, 3, &[2, 3], None).map(|p| p.children),
+            Some(2)
+        );
+        // Realtime, many agents, one CPU (a sweep's trial): the scheduler decides.
+        assert_eq!(placement(false, 3, &[0, 1], Some(0)), None);
+        assert_eq!(placement(true, ONE_CPU_AGENTS + 1, &[0, 1], Some(0)), None);
+        assert_eq!(placement(true, 3, &[0], Some(0)), None);
+    }
+
+    #[test]
+    fn a_pinned_thread_gets_its_cpus_back() {
+        let before = allowed_cpus();
+        let here = current_cpu().expect("linux tells the cpu");
+        {
+            let _pin = pin_this_thread(&[here]).expect("may pin to its own cpu");
+            assert_eq!(allowed_cpus(), vec![here]);
+        }
+        assert_eq!(allowed_cpus(), before);
     }
 
     #[test]

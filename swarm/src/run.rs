@@ -9,7 +9,7 @@ use shared_types::msg::agent_to_launcher::Status;
 use shared_types::msg::launcher_to_world::Control;
 use shared_types::msg::world_to_observers::Truth;
 use shared_types::process::termination_requested;
-use shared_types::scenario::Scenario;
+use shared_types::scenario::{Mode, Scenario};
 use shared_types::services::{create_node, OpenError, PortResult, Run};
 use shared_types::shape::ShapeKind;
 use std::collections::VecDeque;
@@ -106,8 +106,9 @@ pub fn run(s: &Scenario, opts: &RunOptions) -> Result<RunOutcome, RunError> {
     let node = create_node(&opts.run_id, "launcher")?;
     // Whatever a killed run left behind goes now, before this run opens its services.
     node.try_cleanup_dead_nodes();
-    let truth = run.truth(&node)?.subscriber_builder().create().port()?;
+    // Listening before subscribing: world-sim starts once the truth has its subscribers.
     let truth_event = run.truth_event(&node)?.listener_builder().create().port()?;
+    let truth = run.truth(&node)?.subscriber_builder().create().port()?;
     let statuses = (0..run.agents)
         .map(|i| run.status(&node, i)?.subscriber_builder().create().port())
         .collect::<Result<Vec<_>, _>>()?;
@@ -116,7 +117,18 @@ pub fn run(s: &Scenario, opts: &RunOptions) -> Result<RunOutcome, RunError> {
     let control_wake = run.cmd_event(&node)?.notifier_builder().create().port()?;
     let kills = s.kill_steps();
     let spawns = s.spawn_steps();
-    let mut children = Children::start(s, opts, &scenario_path)?;
+    let place = launch::placement(
+        s.mode == Mode::Lockstep,
+        s.capacity(),
+        &launch::allowed_cpus(),
+        launch::current_cpu(),
+    );
+    let cpu = place.as_ref().map(|p| p.children);
+    // Until the run ends (a bench runs several in one process).
+    let _pinned = place
+        .as_ref()
+        .and_then(|p| launch::pin_this_thread(&p.launcher));
+    let mut children = Children::start(s, opts, &scenario_path, cpu)?;
     let mut metrics = Metrics::new(s);
     let bar = progress_bar(s, opts.progress);
     let mut pending: VecDeque<Box<Truth>> = VecDeque::new();
@@ -172,7 +184,7 @@ pub fn run(s: &Scenario, opts: &RunOptions) -> Result<RunOutcome, RunError> {
             // A robot added at this step: world-sim has put it in the world and waits for
             // its agent's hello.
             for &(_, r, pose) in spawns.iter().filter(|(k, _, _)| *k == t.step) {
-                if let Err(e) = children.start_agent(opts, &scenario_path, r) {
+                if let Err(e) = children.start_agent(opts, &scenario_path, r, cpu) {
                     children.stop();
                     bar.finish_and_clear();
                     return Err(e);
@@ -357,7 +369,12 @@ fn common_args(opts: &RunOptions, scenario_path: &Path) -> [String; 4] {
 }
 
 impl Children {
-    fn start(s: &Scenario, opts: &RunOptions, scenario_path: &Path) -> Result<Self, RunError> {
+    fn start(
+        s: &Scenario,
+        opts: &RunOptions,
+        scenario_path: &Path,
+        cpu: Option<usize>,
+    ) -> Result<Self, RunError> {
         let common = common_args(opts, scenario_path);
         let world_extra = match &opts.step_times {
             Some(p) => vec!["--step-times".to_string(), p.display().to_string()],
@@ -377,7 +394,7 @@ impl Children {
         let mut me = Children { procs: vec![] };
         for (name, bin, extra) in list {
             let args: Vec<String> = common.iter().cloned().chain(extra).collect();
-            match launch::spawn(&opts.bin_dir, bin, &args) {
+            match launch::spawn_on(&opts.bin_dir, bin, &args, cpu) {
                 Ok(c) => me.procs.push((name, c)),
                 Err(e) => {
                     me.stop();
@@ -394,10 +411,11 @@ impl Children {
         opts: &RunOptions,
         scenario_path: &Path,
         robot: usize,
+        cpu: Option<usize>,
     ) -> Result<(), RunError> {
         let mut args: Vec<String> = common_args(opts, scenario_path).into();
         args.extend(["--robot".to_string(), robot.to_string()]);
-        let child = launch::spawn(&opts.bin_dir, "robot-agent", &args)?;
+        let child = launch::spawn_on(&opts.bin_dir, "robot-agent", &args, cpu)?;
         self.procs.push((format!("robot-agent {robot}"), child));
         Ok(())
     }

@@ -19,8 +19,13 @@ pub fn run(args: &ChildArgs) -> Result<(), OpenError> {
     let scenario = args.load_scenario("tracker-emulator");
     let run = Run::new(&args.run_id, scenario.capacity());
     let node = create_node(&args.run_id, "tracker")?;
+    // Listening before subscribing: world-sim starts once the truth has its subscribers.
+    let wake = run
+        .tracker_wake(&node)?
+        .listener_builder()
+        .create()
+        .port()?;
     let truth = run.truth(&node)?.subscriber_builder().create().port()?;
-    let truth_event = run.truth_event(&node)?.listener_builder().create().port()?;
     let markers = run.markers(&node)?.publisher_builder().create().port()?;
     let wakes = (0..run.agents)
         .map(|i| run.wake(&node, i)?.notifier_builder().create().port())
@@ -33,7 +38,7 @@ pub fn run(args: &ChildArgs) -> Result<(), OpenError> {
         if termination_requested() {
             return Ok(());
         }
-        if truth_event.timed_wait(|_| {}, POLL).is_err() {
+        if wake.timed_wait(|_| {}, POLL).is_err() {
             return Ok(());
         }
         while let Ok(Some(sample)) = truth.receive() {

@@ -25,7 +25,7 @@ use shared_types::msg::READY_STEP;
 use shared_types::noise::{stream, Source};
 use shared_types::process::{termination_requested, ChildArgs};
 use shared_types::scenario::{Mode, Scenario};
-use shared_types::services::{create_node, OpenError, PortResult, Run, Svc};
+use shared_types::services::{create_node, OpenError, PortResult, Run, Svc, OBSERVER_WAKE_STEPS};
 use std::time::{Duration, Instant};
 
 /// How long the world waits for every agent and observer to come up.
@@ -106,6 +106,11 @@ pub fn run(args: &ChildArgs) -> Result<(), WorldError> {
         .create()
         .port()?;
     let truth_event = run.truth_event(&node)?.notifier_builder().create().port()?;
+    let tracker_wake = run
+        .tracker_wake(&node)?
+        .notifier_builder()
+        .create()
+        .port()?;
     let cmd_event = run.cmd_event(&node)?.listener_builder().create().port()?;
     let control = run.control(&node)?.subscriber_builder().create().port()?;
     let kills = s.kill_steps();
@@ -192,8 +197,17 @@ pub fn run(args: &ChildArgs) -> Result<(), WorldError> {
             })
             .collect();
         let n = world.robots.len();
+        let due: Vec<usize> = kills
+            .iter()
+            .filter(|(ks, _)| *ks == k)
+            .map(|(_, r)| *r)
+            .collect();
         publish_truth(&truth_pub, &world, k, t_s, end);
-        let _ = truth_event.notify();
+        let _ = tracker_wake.notify();
+        // The launcher reads every truth, but must be woken at once only when it acts on one.
+        if k % OBSERVER_WAKE_STEPS == 0 || end || !due.is_empty() || !added.is_empty() {
+            let _ = truth_event.notify();
+        }
         if end {
             // Tell every agent the run is over.
             for (scan, wake) in scans.iter().zip(&wakes).take(n) {
@@ -209,11 +223,6 @@ pub fn run(args: &ChildArgs) -> Result<(), WorldError> {
         }
         // A robot killed at this step stops now; in lockstep the step waits until the
         // launcher has killed its agent, so that no agent acts on it first.
-        let due: Vec<usize> = kills
-            .iter()
-            .filter(|(ks, _)| *ks == k)
-            .map(|(_, r)| *r)
-            .collect();
         if !due.is_empty() {
             due.iter()
                 .filter(|&&r| r < n)

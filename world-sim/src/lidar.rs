@@ -94,6 +94,9 @@ pub fn add_noise(ranges: &mut [f32], sd_m: f64, range_max_m: f64, rng: &mut impl
     }
 }
 
+/// Beams between two directions computed from their angle (the others by rotation).
+const ANCHOR_BEAMS: usize = 32;
+
 /// One scan's geometry: shapes are cast in a frame centred on the robot (world-aligned), so
 /// parry's f32 keeps sub-micrometre precision however far the robot is from the origin.
 struct ScanFrame {
@@ -110,8 +113,18 @@ impl ScanFrame {
     fn new(pose: Pose, laser: &LaserParams) -> Self {
         let increment = TAU / laser.beams.max(1) as f64;
         let mut dirs = [Vector::ZERO; MAX_BEAMS];
-        for (i, d) in dirs.iter_mut().enumerate().take(laser.beams) {
-            *d = Self::direction(pose.yaw, increment, i);
+        // Beam i + 1 is beam i turned by one increment: a rotation a beam rather than a sine
+        // and a cosine (a quarter of world-sim's time with few robots), taken afresh every
+        // ANCHOR_BEAMS beams so that rounding cannot build up.
+        let turn = DVec2::from_angle(increment);
+        let mut d = DVec2::X;
+        for (i, out) in dirs.iter_mut().enumerate().take(laser.beams) {
+            d = if i % ANCHOR_BEAMS == 0 {
+                DVec2::from_angle(pose.yaw - PI + i as f64 * increment)
+            } else {
+                turn.rotate(d)
+            };
+            *out = d.as_vec2();
         }
         Self {
             origin: pose.p(),

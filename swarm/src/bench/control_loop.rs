@@ -112,6 +112,16 @@ pub fn unix_loop(
     n: usize,
     steps: usize,
 ) -> Result<Percentiles, String> {
+    // Placed as a lockstep run of n agents is: with few, the bench (world-sim's part here)
+    // and the echoes share one CPU.
+    let place = crate::launch::placement(
+        true,
+        n,
+        &crate::launch::allowed_cpus(),
+        crate::launch::current_cpu(),
+    );
+    let cpu = place.map(|p| p.children);
+    let _pinned = cpu.and_then(|c| crate::launch::pin_this_thread(&[c]));
     let mut ends = vec![];
     let mut children = vec![];
     for i in 0..n {
@@ -137,7 +147,9 @@ pub fn unix_loop(
         .iter()
         .map(|s| s.to_string())
         .collect();
-        children.push(crate::launch::spawn(bin_dir, "swarm", &args).map_err(|e| e.to_string())?);
+        children.push(
+            crate::launch::spawn_on(bin_dir, "swarm", &args, cpu).map_err(|e| e.to_string())?,
+        );
     }
     let result = (|| {
         for e in ends.iter_mut() {

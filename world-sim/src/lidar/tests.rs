@@ -261,3 +261,24 @@ proptest! {
         prop_assert_eq!(out, brute_force(0, &poses, &o, &laser));
     }
 }
+
+#[test]
+fn beam_directions_by_rotation_match_their_angles() {
+    for yaw in [0.0, 0.3, -2.9, 3.1, 100.0] {
+        for beams in [1, 7, 360] {
+            let laser = LaserParams {
+                beams,
+                ..LaserParams::default()
+            };
+            let frame = ScanFrame::new(Pose::new(1.0, -2.0, yaw), &laser);
+            for i in 0..beams {
+                let exact = DVec2::from_angle(yaw - PI + i as f64 * TAU / beams as f64);
+                let got = frame.dirs[i].as_dvec2();
+                assert!(
+                    (got - exact).length() < 1e-6,
+                    "yaw {yaw} beam {i}: {got} vs {exact}"
+                );
+            }
+        }
+    }
+}
