@@ -1,17 +1,18 @@
 //! The robot-agent process: owns the iceoryx2 ports, turns messages into the core's
 //! [`Inputs`], and sends what [`Agent::step`] returns.
 //!
-//! It waits on its `robot/<i>/wake` event (notified by world-sim with each scan and by the
-//! tracker with each frame), never by sleeping. In lockstep the step for scan k uses the
+//! It waits on its `robot/<i>/wake` event (notified by world-sim with each scan and, in
+//! lockstep, by the tracker with a frame that came late), never by sleeping. In lockstep the step for scan k uses the
 //! tracker's delivery of step k-1 (step 0: of step 0), which the tracker produces while the
 //! agents work on step k-1, so the tracker stays off the critical path and the inputs of every
 //! step are fixed: the run is deterministic.
 
 use crate::agent::{Agent, Inputs};
 use crate::config::AgentConfig;
+use crate::inbox::FlagInbox;
 use crate::perception::{marker_pose, ScanView};
 use shared_types::geometry::Pose;
-use shared_types::msg::agent_to_agent::{Bids, Flags};
+use shared_types::msg::agent_to_agent::Bids;
 use shared_types::msg::agent_to_world::Cmd;
 use shared_types::msg::tracker_to_agent::Markers;
 use shared_types::msg::world_to_agent::Scan;
@@ -72,14 +73,11 @@ pub fn run(args: &ChildArgs) -> Result<(), OpenError> {
 
     let lockstep = scenario.mode == Mode::Lockstep;
     let mut agent = Agent::new(AgentConfig::from_scenario(&scenario, me));
-    let mut markers: VecDeque<Box<Markers>> = VecDeque::with_capacity(MARKER_HISTORY + 1);
+    let mut markers: VecDeque<Frame> = VecDeque::with_capacity(MARKER_HISTORY);
     let mut scan: Option<Box<Scan>> = None;
     let mut bids: Vec<Bids> = Vec::new();
-    let mut flags: Vec<Flags> = Vec::new();
-    let mut marker_poses: Vec<Option<Pose>> = Vec::new();
     let mut last_step: Option<u64> = None;
-    let mut newest: Vec<Option<Flags>> = vec![None; run.agents];
-    let mut heard_flags: Vec<Flags> = Vec::with_capacity(run.agents);
+    let mut inbox = FlagInbox::new(run.agents, BID_HISTORY_STEPS);
 
     loop {
         if termination_requested() {
@@ -98,10 +96,13 @@ pub fn run(args: &ChildArgs) -> Result<(), OpenError> {
             return Ok(());
         }
         while let Ok(Some(m)) = markers_sub.receive() {
-            if markers.len() == MARKER_HISTORY {
-                markers.pop_front();
-            }
-            markers.push_back(Box::new(*m));
+            // The poses only, not the message sized for the largest swarm (8 KB).
+            let mut frame = match markers.len() {
+                MARKER_HISTORY => markers.pop_front().expect("full"),
+                _ => Frame::default(),
+            };
+            frame.fill(&m);
+            markers.push_back(frame);
         }
         while let Ok(Some(s)) = scan_sub.receive() {
             if s.end != 0 {
@@ -117,53 +118,29 @@ pub fn run(args: &ChildArgs) -> Result<(), OpenError> {
                 bids.push(*b);
             }
         }
-        for sub in &flags_subs {
-            while let Ok(Some(f)) = sub.receive() {
-                flags.push(*f);
-            }
-        }
         let Some(s) = scan.as_deref() else { continue };
         let k = s.step;
+        // The flags of step k - 1 are on the service of its turn: look there only (a look
+        // goes through every publisher of a service). In lockstep all of them are in before
+        // step k begins; in realtime one sent late is taken at that service's next turn.
+        let turn = k.saturating_sub(1) % turns;
+        while let Ok(Some(f)) = flags_subs[turn as usize].receive() {
+            inbox.take(*f, k);
+        }
         // The tracker's delivery this step uses: exactly step k-1 in lockstep, else the newest.
         let frame = if lockstep {
             let want = k.saturating_sub(1);
             match markers.iter().rev().find(|m| m.step == want) {
-                Some(m) => Some(m.as_ref()),
+                Some(m) => Some(m),
                 None if markers.back().is_some_and(|m| m.step > want) => None,
                 // An agent started during the run (a robot added) missed that delivery.
                 None if last_step.is_none() && k > 0 => None,
                 None => continue, // not delivered yet: wait for the tracker's wake-up
             }
         } else {
-            markers
-                .iter()
-                .rev()
-                .find(|m| m.step <= k)
-                .map(|m| m.as_ref())
+            markers.iter().rev().find(|m| m.step <= k)
         };
-        marker_poses.clear();
-        if let Some(f) = frame {
-            let n = (f.count as usize).min(f.markers.len());
-            marker_poses.extend(
-                f.markers[..n]
-                    .iter()
-                    .map(|m| marker_pose(m.x_m, m.y_m, m.yaw_rad, m.valid != 0)),
-            );
-        }
-        // Lockstep: only what was sent before this step began; never a faster agent's step k.
-        flags.retain(|f| f.step + BID_HISTORY_STEPS >= k);
-        // Only each robot's newest counts: hand the agent one flag a robot, not 16 steps of
-        // them (with hundreds of agents that is thousands of flags a step).
-        newest.iter_mut().for_each(|n| *n = None);
-        for f in flags.iter().filter(|f| f.step < k) {
-            if let Some(n) = newest.get_mut(f.robot as usize) {
-                if n.is_none_or(|n| n.step < f.step) {
-                    *n = Some(*f);
-                }
-            }
-        }
-        heard_flags.clear();
-        heard_flags.extend(newest.iter().flatten().copied());
+        let marker_poses = frame.map_or(&[][..], |f| &f.poses[..]);
         bids.retain(|b| b.step + BID_HISTORY_STEPS >= k);
         let heard_bids: Vec<Bids> = bids.iter().copied().filter(|b| b.step < k).collect();
         let inputs = Inputs {
@@ -174,9 +151,9 @@ pub fn run(args: &ChildArgs) -> Result<(), OpenError> {
                 angle_increment_rad: s.angle_increment_rad as f64,
                 ranges_m: s.ranges(),
             },
-            markers: &marker_poses,
+            markers: marker_poses,
             bids: &heard_bids,
-            flags: &heard_flags,
+            flags: inbox.heard(k),
         };
         let out = agent.step(&inputs);
         if let Some(b) = out.bids {
@@ -197,5 +174,25 @@ pub fn run(args: &ChildArgs) -> Result<(), OpenError> {
         let _ = cmd_event.notify();
         last_step = Some(k);
         scan = None;
+    }
+}
+
+/// One tracker delivery as the agent keeps it: its step and the poses it gave.
+#[derive(Default)]
+struct Frame {
+    step: u64,
+    poses: Vec<Option<Pose>>,
+}
+
+impl Frame {
+    fn fill(&mut self, m: &Markers) {
+        let n = (m.count as usize).min(m.markers.len());
+        self.step = m.step;
+        self.poses.clear();
+        self.poses.extend(
+            m.markers[..n]
+                .iter()
+                .map(|m| marker_pose(m.x_m, m.y_m, m.yaw_rad, m.valid != 0)),
+        );
     }
 }

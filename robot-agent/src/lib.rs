@@ -17,7 +17,8 @@
 //! - [`rejoin`]: the FL slowing down while robots rejoin after a rebuild (not in the paper);
 //! - [`formation`]: the formation as every agent holds it (assignment, scale, morphs);
 //! - [`join`]: a robot added to a running formation;
-//! - [`agent`]: one control step, tying them together.
+//! - [`agent`]: one control step, tying them together;
+//! - [`inbox`]: the flags the agent has heard (each robot's newest), for the adapter.
 
 pub mod adapter;
 pub mod agent;
@@ -28,6 +29,7 @@ pub mod config;
 pub mod cost;
 pub mod escape;
 pub mod formation;
+pub mod inbox;
 pub mod join;
 pub mod leader;
 pub mod morphing;

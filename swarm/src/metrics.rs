@@ -62,6 +62,10 @@ pub struct Metrics {
     pub steps: u64,
     pub sim_time_s: f64,
     pub collisions: u64,
+    /// Realtime: agents' commands that missed their step's deadline, and steps world-sim
+    /// itself sent late (world-sim's counts).
+    pub missed_commands: u64,
+    pub late_steps: u64,
     pub events: Vec<Event>,
     dev_sum: f64,
     dev_count: u64,
@@ -117,6 +121,8 @@ impl Metrics {
             steps: 0,
             sim_time_s: 0.0,
             collisions: 0,
+            missed_commands: 0,
+            late_steps: 0,
             events: vec![],
             dev_sum: 0.0,
             dev_count: 0,

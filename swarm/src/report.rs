@@ -53,6 +53,8 @@ pub fn report(m: &Metrics, f: &RunFacts) -> Value {
         "completed": m.completed(),
         "broken": m.broken,
         "collisions": m.collisions,
+        "missed_step_deadlines": m.missed_commands,
+        "late_world_steps": m.late_steps,
         "course_time_s": opt(m.arrived_s),
         "regeneration_time_s": opt(m.regeneration_time_s),
         "recovery_time_s": opt(m.recovery_time_s()),

@@ -217,6 +217,8 @@ pub fn run(s: &Scenario, opts: &RunOptions) -> Result<RunOutcome, RunError> {
             if let Some(w) = trace.as_mut() {
                 write_trace(w, &t, &current[..n.min(current.len())]);
             }
+            metrics.missed_commands = t.missed_commands_total;
+            metrics.late_steps = t.late_steps_total;
             metrics.observe(
                 t.step,
                 t.t_s,

@@ -75,6 +75,10 @@ fn interrupted_realtime_run(signal: i32, tag: &str) {
     assert_eq!(report["mode"], "realtime");
     assert_eq!(report["ended_by"], "interrupted");
     assert!(report["sim_time_s"].as_f64().unwrap() > 1.0);
+    // Counted by world-sim against the wall clock: at most one a robot a step.
+    let steps = report["steps"].as_u64().unwrap();
+    assert!(report["missed_step_deadlines"].as_u64().unwrap() <= 3 * steps);
+    assert!(report["late_world_steps"].as_u64().unwrap() <= steps);
 }
 
 #[test]

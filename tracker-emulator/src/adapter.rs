@@ -83,8 +83,10 @@ pub fn run(args: &ChildArgs) -> Result<(), OpenError> {
             // In lockstep an agent needs the markers of step k - 1 only once the scan of step k
             // is out, which comes after the truth of step k. If that truth is not here yet, no
             // agent can be waiting for these markers: they will be there when it looks, and
-            // waking every agent for them would only take the cores from the step.
-            let late = !lockstep || t.step == 0 || truth.has_samples().unwrap_or(true);
+            // waking every agent for them would only take the cores from the step. In realtime
+            // an agent steps on its scan with the newest markers there are: it never waits
+            // for them.
+            let late = lockstep && (t.step == 0 || truth.has_samples().unwrap_or(true));
             if late {
                 for w in wakes.iter().take(n) {
                     let _ = w.notify();

@@ -174,6 +174,8 @@ pub fn run(args: &ChildArgs) -> Result<(), WorldError> {
     let cap = run.agents;
     let mut cmds = vec![(0.0, 0.0); cap];
     let mut answered = vec![false; cap];
+    let mut on_time = vec![false; cap];
+    let mut missed = Deadlines::default();
     let mut last_heard = vec![Instant::now(); cap];
     let mut scan_buf = vec![f32::INFINITY; laser.beams];
     let clock0 = Instant::now();
@@ -202,7 +204,7 @@ pub fn run(args: &ChildArgs) -> Result<(), WorldError> {
             .filter(|(ks, _)| *ks == k)
             .map(|(_, r)| *r)
             .collect();
-        publish_truth(&truth_pub, &world, k, t_s, end);
+        publish_truth(&truth_pub, &world, k, t_s, end, &missed);
         let _ = tracker_wake.notify();
         // The launcher reads every truth, but must be woken at once only when it acts on one.
         if k % OBSERVER_WAKE_STEPS == 0 || end || !due.is_empty() || !added.is_empty() {
@@ -268,8 +270,12 @@ pub fn run(args: &ChildArgs) -> Result<(), WorldError> {
 
         // Collect the commands for step k.
         answered.iter_mut().for_each(|a| *a = false);
+        on_time.iter_mut().for_each(|a| *a = false);
         let step_start = Instant::now();
         let wake_at = clock0 + dt.mul_f64((k + 1) as f64);
+        if !lockstep && step_start > wake_at {
+            missed.late_steps += 1;
+        }
         loop {
             if termination_requested() {
                 return Ok(());
@@ -279,6 +285,7 @@ pub fn run(args: &ChildArgs) -> Result<(), WorldError> {
                     if c.step == k || (!lockstep && c.step != READY_STEP && c.step <= k) {
                         cmds[i] = sane(&c);
                         answered[i] = true;
+                        on_time[i] |= c.step == k;
                         last_heard[i] = Instant::now();
                     }
                 }
@@ -300,6 +307,7 @@ pub fn run(args: &ChildArgs) -> Result<(), WorldError> {
             } else {
                 let now = Instant::now();
                 if now >= wake_at {
+                    missed.commands += (0..n).filter(|i| active(i) && !on_time[*i]).count() as u64;
                     let silent: Vec<usize> = (0..n)
                         .filter(|i| active(i) && now.duration_since(last_heard[*i]) > deadline)
                         .collect();
@@ -414,12 +422,22 @@ fn wait_for_control(control: &Subscriber<Svc, Control, ()>, wake: &Listener<Svc>
     }
 }
 
+/// Realtime: what missed its deadline so far.
+#[derive(Default)]
+struct Deadlines {
+    /// Active robots' commands not in by the end of their step.
+    commands: u64,
+    /// Steps whose scans went out after the step had ended.
+    late_steps: u64,
+}
+
 fn publish_truth(
     publisher: &Publisher<Svc, Truth, ()>,
     world: &World,
     k: u64,
     t_s: f64,
     end: bool,
+    missed: &Deadlines,
 ) {
     let Ok(sample) = publisher.loan_uninit() else {
         return;
@@ -431,6 +449,8 @@ fn publish_truth(
     t.count = world.robots.len() as u32;
     t.end = end as u32;
     t.contacts_total = world.contacts_total;
+    t.missed_commands_total = missed.commands;
+    t.late_steps_total = missed.late_steps;
     for (out, r) in t.robots.iter_mut().zip(&world.robots) {
         *out = RobotTruth {
             x_m: r.pose.x,

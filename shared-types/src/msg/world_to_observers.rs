@@ -50,6 +50,12 @@ pub struct Truth {
     pub end: u32,
     /// Contacts begun so far (a pair of robots touching counts once), as world-sim counts them.
     pub contacts_total: u64,
+    /// Realtime: commands so far that missed their step's deadline (an active robot's
+    /// command for step k not in when step k ended: it drove its last one); 0 in lockstep.
+    pub missed_commands_total: u64,
+    /// Realtime: steps so far whose scans went out after the step had ended (world-sim
+    /// itself behind the clock); 0 in lockstep.
+    pub late_steps_total: u64,
     pub robots: [RobotTruth; MAX_ROBOTS],
 }
 
@@ -61,10 +67,12 @@ impl Default for Truth {
             count: 0,
             end: 0,
             contacts_total: 0,
+            missed_commands_total: 0,
+            late_steps_total: 0,
             robots: [RobotTruth::default(); MAX_ROBOTS],
         }
     }
 }
 
 const _: () = assert!(core::mem::size_of::<RobotTruth>() == 48);
-const _: () = assert!(core::mem::size_of::<Truth>() == 32 + 48 * MAX_ROBOTS);
+const _: () = assert!(core::mem::size_of::<Truth>() == 48 + 48 * MAX_ROBOTS);
