@@ -49,9 +49,14 @@ pub fn run(args: &ChildArgs) -> Result<(), OpenError> {
     let cmd_pub = run.cmd(&node, me)?.publisher_builder().create().port()?;
     let cmd_event = run.cmd_event(&node)?.notifier_builder().create().port()?;
     let markers_sub = run.markers(&node)?.subscriber_builder().create().port()?;
-    let bids_service = run.bids(&node)?;
-    let bids_pub = bids_service.publisher_builder().create().port()?;
-    let bids_sub = bids_service.subscriber_builder().create().port()?;
+    let bids_pub = run
+        .bids(&node, run.bid_group_of(me))?
+        .publisher_builder()
+        .create()
+        .port()?;
+    let bids_subs = (0..run.bid_groups())
+        .map(|g| run.bids(&node, g)?.subscriber_builder().create().port())
+        .collect::<Result<Vec<_>, _>>()?;
     let (turns, my_turn) = (run.flag_turns() as u64, run.flag_turn_of(me) as u64);
     let flags_pub = run
         .flags(&node, my_turn as usize)?
@@ -114,8 +119,10 @@ pub fn run(args: &ChildArgs) -> Result<(), OpenError> {
         }
         // Between rounds no bids come, and looking costs a look at every agent's connection.
         if agent.formation().round_open() {
-            while let Ok(Some(b)) = bids_sub.receive() {
-                bids.push(*b);
+            for sub in &bids_subs {
+                while let Ok(Some(b)) = sub.receive() {
+                    bids.push(*b);
+                }
             }
         }
         let Some(s) = scan.as_deref() else { continue };
@@ -142,7 +149,9 @@ pub fn run(args: &ChildArgs) -> Result<(), OpenError> {
         };
         let marker_poses = frame.map_or(&[][..], |f| &f.poses[..]);
         bids.retain(|b| b.step + BID_HISTORY_STEPS >= k);
-        let heard_bids: Vec<Bids> = bids.iter().copied().filter(|b| b.step < k).collect();
+        let mut heard_bids: Vec<Bids> = bids.iter().copied().filter(|b| b.step < k).collect();
+        // In the order they were sent, whatever order the services gave them in.
+        heard_bids.sort_by_key(|b| (b.step, b.robot));
         let inputs = Inputs {
             step: k,
             t_s: s.t_s,

@@ -25,6 +25,12 @@ const OBSERVERS: usize = 3;
 const NON_AGENTS: usize = 4;
 /// Steps the launcher may fall behind world-sim before world-sim waits for it.
 pub const TRUTH_BUFFER: usize = 64;
+/// Most agents sending flags at one step, beyond 64 agents (see [`Run::flag_turns`]).
+pub const FLAG_GROUP: usize = 32;
+/// Most agents on one bids service (see [`Run::bids`]).
+pub const BID_GROUP: usize = 16;
+/// Connections of departed publishers a subscriber drains (at least its borrowed samples).
+const EXPIRED_CONNECTIONS: usize = 8;
 /// The largest event id of our events: they all notify with the default, 0.
 const EVENT_ID_MAX: usize = 1;
 /// Steps between two wake-ups of the launcher: it takes in every step's truth, but a wake-up
@@ -81,7 +87,20 @@ pub fn quiet_iceoryx2() {
 pub fn create_node(run_id: &str, role: &str) -> Result<Node<Svc>, OpenError> {
     // Quiet before the first look at the config, which warns when it finds no file.
     quiet_iceoryx2();
-    node_with(run_id, role, Config::global_config())
+    node_with(run_id, role, &config())
+}
+
+/// iceoryx2's configuration with our limits.
+fn config() -> Config {
+    let mut config = Config::global_config().clone();
+    // A subscriber keeps this many connections of departed publishers to drain them (iceoryx2:
+    // 128, about 3.5 KB each and a subscriber: 450 KB; an agent has 4 to 11 subscribers).
+    // Publishers depart here when an agent fails; a few at once at most.
+    config
+        .defaults
+        .publish_subscribe
+        .subscriber_expired_connection_buffer = EXPIRED_CONNECTIONS;
+    config
 }
 
 /// Creates agent `robot`'s node. Unlike the other processes', it does not look for dead nodes
@@ -92,7 +111,7 @@ pub fn create_node(run_id: &str, role: &str) -> Result<Node<Svc>, OpenError> {
 /// and no agent's services are shared with an earlier run (their names hold the run id).
 pub fn create_agent_node(run_id: &str, robot: usize) -> Result<Node<Svc>, OpenError> {
     quiet_iceoryx2();
-    let mut config = Config::global_config().clone();
+    let mut config = config();
     config.global.service.cleanup_dead_nodes_on_open = false;
     config.global.node.cleanup_dead_nodes_on_creation = false;
     config.global.node.cleanup_dead_nodes_on_destruction = false;
@@ -235,18 +254,44 @@ impl Run {
         self.pubsub(node, "tracker/markers", 1, self.agents + 1, 4, true)
     }
 
-    /// `swarm/bids`: FP-assignment bids between agents.
-    pub fn bids(&self, node: &Node<Svc>) -> Result<PubSub<Bids>, OpenError> {
-        self.pubsub(node, "swarm/bids", self.agents, self.agents + 1, 4, true)
+    /// Services the bids go on: one for each [`BID_GROUP`] robots.
+    pub fn bid_groups(&self) -> usize {
+        self.agents.div_ceil(BID_GROUP).max(1)
     }
 
-    /// Steps between an agent's flags: 1 up to 64 agents, one more per 64 beyond (4 at 256),
-    /// the agents taking turns. Every agent takes in every other's flags, one receive each
-    /// (0.4 us at 64 agents, 1.2 us at 256, where a receive also looks through 256
-    /// publishers): every step at 256 agents that is 0.3 ms an agent-step, and 256 of them
+    /// The bids service of robot `robot`.
+    pub fn bid_group_of(&self, robot: usize) -> usize {
+        robot / BID_GROUP
+    }
+
+    /// `swarm/bids/<group>`: FP-assignment bids of the robots of group `group`
+    /// ([`Run::bid_group_of`]); every agent subscribes to every group's. In a round every
+    /// unassigned robot bids, and iceoryx2's receive looks through a service's publishers from
+    /// the first for each sample: P bids on one service cost about P^2 / 2 looks, at 256
+    /// robots 3 ms an agent-step, which kept a realtime election from ever ending.
+    pub fn bids(&self, node: &Node<Svc>, group: usize) -> Result<PubSub<Bids>, OpenError> {
+        self.pubsub(
+            node,
+            &format!("swarm/bids/{group}"),
+            BID_GROUP.min(self.agents),
+            self.agents + 1,
+            4,
+            true,
+        )
+    }
+
+    /// Steps between an agent's flags: 1 up to 64 agents; beyond, groups of at most
+    /// [`FLAG_GROUP`] take turns (8 turns at 256 agents). Every agent takes in every other's
+    /// flags, and iceoryx2's receive looks through a service's publishers from the first for
+    /// each sample: draining P flags costs about P^2 / 2 looks (0.4 us a flag at 64 agents,
+    /// 1.2 us at 256). Taking them all every step at 256 agents was 0.3 ms an agent-step,
     /// more than two cores have in a 20 ms step.
     pub fn flag_turns(&self) -> usize {
-        self.agents.div_ceil(64).max(1)
+        if self.agents <= 64 {
+            1
+        } else {
+            self.agents.div_ceil(FLAG_GROUP)
+        }
     }
 
     /// The turn of robot `robot`: it sends its flags at the steps `k` with
@@ -295,22 +340,47 @@ mod tests {
     use super::*;
 
     #[test]
+    fn bids_go_on_a_service_for_every_16_robots() {
+        assert_eq!(Run::new("t", 3).bid_groups(), 1);
+        assert_eq!(Run::new("t", 16).bid_groups(), 1);
+        assert_eq!(Run::new("t", 17).bid_groups(), 2);
+        let run = Run::new("t", 256);
+        assert_eq!(run.bid_groups(), 16);
+        assert_eq!(run.bid_group_of(15), 0);
+        assert_eq!(run.bid_group_of(16), 1);
+        assert_eq!(run.bid_group_of(255), 15);
+        for g in 0..16 {
+            assert_eq!(
+                (0..256).filter(|&r| run.bid_group_of(r) == g).count(),
+                BID_GROUP
+            );
+        }
+    }
+
+    #[test]
     fn flags_take_turns_beyond_64_agents_as_many_each_step() {
         assert_eq!(Run::new("t", 3).flag_turns(), 1);
         assert_eq!(Run::new("t", 64).flag_turns(), 1);
-        assert_eq!(Run::new("t", 65).flag_turns(), 2);
+        assert_eq!(Run::new("t", 65).flag_turns(), 3);
         let run = Run::new("t", 256);
-        assert_eq!(run.flag_turns(), 4);
-        // Robot 1 sends at steps 3, 7, 11 (turn 3); robot 4 at 0, 4, 8.
-        assert_eq!(run.flag_turn_of(1), 3);
-        assert_eq!(run.flag_turn_of(4), 0);
+        assert_eq!(run.flag_turns(), 8);
+        // Robot 1 sends at steps 7, 15, 23 (turn 7); robot 8 at 0, 8, 16.
+        assert_eq!(run.flag_turn_of(1), 7);
+        assert_eq!(run.flag_turn_of(8), 0);
         assert_eq!(run.flag_turn_of(6), 2);
-        // Each turn has a quarter of the robots: its service's publisher limit holds them.
-        for t in 0..4 {
+        // Each turn has an eighth of the robots: its service's publisher limit holds them.
+        for t in 0..8 {
             let n = (0..256).filter(|&r| run.flag_turn_of(r) == t).count();
-            assert_eq!(n, 64);
+            assert_eq!(n, 32);
             assert!(n <= 256usize.div_ceil(run.flag_turns()));
         }
+        // 65 agents: turn 0 has robots 0, 3, .. 63; turn 1 robots 2, 5, .. 62; turn 2 robots
+        // 1, 4, .. 64.
+        let run = Run::new("t", 65);
+        let sizes: Vec<usize> = (0..3)
+            .map(|t| (0..65).filter(|&r| run.flag_turn_of(r) == t).count())
+            .collect();
+        assert_eq!(sizes, vec![22, 21, 22]);
         assert!((0..10).all(|r| Run::new("t", 10).flag_turn_of(r) == 0));
     }
 }
