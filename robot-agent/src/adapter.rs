@@ -29,8 +29,8 @@ const POLL: Duration = Duration::from_millis(200);
 const STARTUP_POLL: Duration = Duration::from_millis(10);
 /// Tracker deliveries kept, newest last.
 const MARKER_HISTORY: usize = 8;
-/// Steps of bids and flags kept (rounds still to resolve, the newest flags of each robot).
-const BID_HISTORY_STEPS: u64 = 16;
+/// Steps a robot's newest flags are heard for (its heartbeat older than that: not heard).
+const FLAG_WINDOW_STEPS: u64 = 16;
 
 /// Runs agent `args.robot` until the run ends or SIGINT/SIGTERM.
 pub fn run(args: &ChildArgs) -> Result<(), OpenError> {
@@ -59,11 +59,11 @@ pub fn run(args: &ChildArgs) -> Result<(), OpenError> {
         .collect::<Result<Vec<_>, _>>()?;
     let (turns, my_turn) = (run.flag_turns() as u64, run.flag_turn_of(me) as u64);
     let flags_pub = run
-        .flags(&node, my_turn as usize)?
+        .flags(&node, run.flag_service_of(me))?
         .publisher_builder()
         .create()
         .port()?;
-    let flags_subs = (0..turns as usize)
+    let flags_subs = (0..run.flag_services())
         .map(|t| run.flags(&node, t)?.subscriber_builder().create().port())
         .collect::<Result<Vec<_>, _>>()?;
     let status_pub = run.status(&node, me)?.publisher_builder().create().port()?;
@@ -82,7 +82,7 @@ pub fn run(args: &ChildArgs) -> Result<(), OpenError> {
     let mut scan: Option<Box<Scan>> = None;
     let mut bids: Vec<Bids> = Vec::new();
     let mut last_step: Option<u64> = None;
-    let mut inbox = FlagInbox::new(run.agents, BID_HISTORY_STEPS);
+    let mut inbox = FlagInbox::new(run.agents, FLAG_WINDOW_STEPS);
 
     loop {
         if termination_requested() {
@@ -127,12 +127,14 @@ pub fn run(args: &ChildArgs) -> Result<(), OpenError> {
         }
         let Some(s) = scan.as_deref() else { continue };
         let k = s.step;
-        // The flags of step k - 1 are on the service of its turn: look there only (a look
+        // The flags of step k - 1 are on the services of its turn: look there only (a look
         // goes through every publisher of a service). In lockstep all of them are in before
         // step k begins; in realtime one sent late is taken at that service's next turn.
         let turn = k.saturating_sub(1) % turns;
-        while let Ok(Some(f)) = flags_subs[turn as usize].receive() {
-            inbox.take(*f, k);
+        for sub in &flags_subs[run.flag_services_of_turn(turn as usize)] {
+            while let Ok(Some(f)) = sub.receive() {
+                inbox.take(*f, k);
+            }
         }
         // The tracker's delivery this step uses: exactly step k-1 in lockstep, else the newest.
         let frame = if lockstep {
@@ -148,7 +150,11 @@ pub fn run(args: &ChildArgs) -> Result<(), OpenError> {
             markers.iter().rev().find(|m| m.step <= k)
         };
         let marker_poses = frame.map_or(&[][..], |f| &f.poses[..]);
-        bids.retain(|b| b.step + BID_HISTORY_STEPS >= k);
+        // A round resolves with the bids sent at its step only; those of a later step are a
+        // round a faster agent has opened already. (Keeping every bid of the last steps made
+        // 4,000 of them to copy each step of a 256-robot election.)
+        let from = agent.formation().round_step().unwrap_or(k);
+        bids.retain(|b| b.step >= from);
         let mut heard_bids: Vec<Bids> = bids.iter().copied().filter(|b| b.step < k).collect();
         // In the order they were sent, whatever order the services gave them in.
         heard_bids.sort_by_key(|b| (b.step, b.robot));

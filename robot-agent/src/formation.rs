@@ -140,6 +140,11 @@ impl Formation {
         self.round_step == Some(step)
     }
 
+    /// The step the open round's bids were sent at: the only bids it resolves with.
+    pub fn round_step(&self) -> Option<u64> {
+        self.round_step
+    }
+
     /// Whether a round is open: its bids are on their way (every agent opens the same rounds
     /// at the same steps, so between rounds no bids come).
     pub fn round_open(&self) -> bool {

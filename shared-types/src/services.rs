@@ -27,6 +27,8 @@ const NON_AGENTS: usize = 4;
 pub const TRUTH_BUFFER: usize = 64;
 /// Most agents sending flags at one step, beyond 64 agents (see [`Run::flag_turns`]).
 pub const FLAG_GROUP: usize = 32;
+/// Most agents on one flags service (see [`Run::flags`]).
+pub const FLAG_SERVICE_SIZE: usize = 16;
 /// Most agents on one bids service (see [`Run::bids`]).
 pub const BID_GROUP: usize = 16;
 /// Connections of departed publishers a subscriber drains (at least its borrowed samples).
@@ -295,21 +297,51 @@ impl Run {
     }
 
     /// The turn of robot `robot`: it sends its flags at the steps `k` with
-    /// `k % flag_turns() == turn`, on `swarm/flags/<turn>`.
+    /// `k % flag_turns() == turn`.
     pub fn flag_turn_of(&self, robot: usize) -> usize {
         let n = self.flag_turns();
         (n - robot % n) % n
     }
 
-    /// `swarm/flags/<turn>`: the broadcast flags and heartbeats of the agents whose turn
-    /// ([`Run::flag_turn_of`]) it is; every agent subscribes to every turn's. A service a
-    /// turn, so that a receive looks only through the publishers that sent at one step.
-    pub fn flags(&self, node: &Node<Svc>, turn: usize) -> Result<PubSub<Flags>, OpenError> {
-        let publishers = self.agents.div_ceil(self.flag_turns()).max(1);
+    /// Robots taking a turn, at most.
+    fn flag_turn_size(&self) -> usize {
+        self.agents.div_ceil(self.flag_turns()).max(1)
+    }
+
+    /// Flags services of one turn: one for every [`FLAG_SERVICE_SIZE`] of its robots.
+    fn flag_services_a_turn(&self) -> usize {
+        self.flag_turn_size().div_ceil(FLAG_SERVICE_SIZE)
+    }
+
+    /// The flags services of turn `turn`, the ones to look at for the flags sent at a step
+    /// of that turn.
+    pub fn flag_services_of_turn(&self, turn: usize) -> core::ops::Range<usize> {
+        let g = self.flag_services_a_turn();
+        turn * g..(turn + 1) * g
+    }
+
+    /// Every flags service, `0..flag_services()`.
+    pub fn flag_services(&self) -> usize {
+        self.flag_turns() * self.flag_services_a_turn()
+    }
+
+    /// The flags service robot `robot` sends on: one of its turn's.
+    pub fn flag_service_of(&self, robot: usize) -> usize {
+        // The robots of a turn are every flag_turns()-th: robot / flag_turns() numbers them.
+        let within = robot / self.flag_turns() / FLAG_SERVICE_SIZE;
+        self.flag_services_of_turn(self.flag_turn_of(robot)).start + within
+    }
+
+    /// `swarm/flags/<service>`: the broadcast flags and heartbeats of the agents
+    /// [`Run::flag_service_of`] puts there; every agent subscribes to every one. A turn's
+    /// senders are spread over services of at most [`FLAG_SERVICE_SIZE`]: a receive looks
+    /// through a service's publishers from the first for each sample, so draining P flags
+    /// from one service costs about P^2 / 2 looks (64 agents on one: a fifth of their time).
+    pub fn flags(&self, node: &Node<Svc>, service: usize) -> Result<PubSub<Flags>, OpenError> {
         self.pubsub(
             node,
-            &format!("swarm/flags/{turn}"),
-            publishers,
+            &format!("swarm/flags/{service}"),
+            self.flag_turn_size().min(FLAG_SERVICE_SIZE),
             self.agents + 1,
             4,
             true,
@@ -382,5 +414,34 @@ mod tests {
             .collect();
         assert_eq!(sizes, vec![22, 21, 22]);
         assert!((0..10).all(|r| Run::new("t", 10).flag_turn_of(r) == 0));
+    }
+
+    #[test]
+    fn a_turns_senders_are_spread_over_services_of_16() {
+        for (agents, services) in [(3, 1), (16, 1), (17, 2), (64, 4), (65, 6), (256, 16)] {
+            let run = Run::new("t", agents);
+            assert_eq!(run.flag_services(), services, "{agents} agents");
+            let mut members = vec![0; services];
+            for r in 0..agents {
+                let s = run.flag_service_of(r);
+                assert!(run.flag_services_of_turn(run.flag_turn_of(r)).contains(&s));
+                members[s] += 1;
+            }
+            assert!(members
+                .iter()
+                .all(|&m| (1..=FLAG_SERVICE_SIZE).contains(&m)));
+        }
+        // 64 agents, one turn: robots 0-15 on service 0, 16-31 on 1, and so on.
+        let run = Run::new("t", 64);
+        assert_eq!(run.flag_service_of(15), 0);
+        assert_eq!(run.flag_service_of(16), 1);
+        assert_eq!(run.flag_service_of(63), 3);
+        // 256 agents: turn 0 is robots 0, 8, 16, ..: 0-120 on service 0, 128-248 on 1.
+        let run = Run::new("t", 256);
+        assert_eq!(run.flag_services_of_turn(0), 0..2);
+        assert_eq!(run.flag_service_of(120), 0);
+        assert_eq!(run.flag_service_of(128), 1);
+        assert_eq!(run.flag_services_of_turn(7), 14..16);
+        assert_eq!(run.flag_service_of(1), 14);
     }
 }
