@@ -119,10 +119,15 @@ pub fn run(args: &ChildArgs) -> Result<(), OpenError> {
         }
         // Between rounds no bids come, and looking costs a look at every agent's connection.
         if agent.formation().round_open() {
+            let before = bids.len();
             for sub in &bids_subs {
                 while let Ok(Some(b)) = sub.receive() {
                     bids.push(*b);
                 }
+            }
+            // In the order they were sent, whatever order the services gave them in.
+            if bids.len() > before {
+                bids.sort_by_key(|b| (b.step, b.robot));
             }
         }
         let Some(s) = scan.as_deref() else { continue };
@@ -155,9 +160,7 @@ pub fn run(args: &ChildArgs) -> Result<(), OpenError> {
         // 4,000 of them to copy each step of a 256-robot election.)
         let from = agent.formation().round_step().unwrap_or(k);
         bids.retain(|b| b.step >= from);
-        let mut heard_bids: Vec<Bids> = bids.iter().copied().filter(|b| b.step < k).collect();
-        // In the order they were sent, whatever order the services gave them in.
-        heard_bids.sort_by_key(|b| (b.step, b.robot));
+        let heard_bids: Vec<Bids> = bids.iter().copied().filter(|b| b.step < k).collect();
         let inputs = Inputs {
             step: k,
             t_s: s.t_s,

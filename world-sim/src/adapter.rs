@@ -4,8 +4,9 @@
 //! robot's scan and wake its agent; then collect the agents' commands for step k and advance.
 //! - lockstep: step k+1 once every active agent has answered step k; an agent silent past the
 //!   deadline is stopped (its robot stands still and stays in the world);
-//! - realtime: step on the wall clock at dt; a late command keeps the last one, a command older
-//!   than the deadline stops the robot.
+//! - realtime: step on the wall clock at dt (after [`REALTIME_WARMUP_STEPS`] steps taken as in
+//!   lockstep); a late command keeps the last one, a command older than the deadline stops
+//!   the robot.
 
 use crate::kinematics::DriveLimits;
 use crate::lidar::{add_noise, LaserParams};
@@ -34,6 +35,10 @@ const STARTUP_LIMIT: Duration = Duration::from_secs(30);
 const POLL: Duration = Duration::from_millis(100);
 /// Subscribers of `world/truth` that must be there before step 0: the tracker, the launcher.
 const TRUTH_OBSERVERS: usize = 2;
+/// Realtime: the first steps are taken as in lockstep, and the clock starts after them. In
+/// its first steps an agent touches its shared memory for the first time (with 256 agents
+/// half a second a step), which no step of dt could hold.
+const REALTIME_WARMUP_STEPS: u64 = 2;
 /// Longest the world waits on a full truth buffer (the launcher behind) before dropping.
 const TRUTH_BACKPRESSURE_LIMIT: Duration = Duration::from_secs(10);
 
@@ -178,7 +183,7 @@ pub fn run(args: &ChildArgs) -> Result<(), WorldError> {
     let mut missed = Deadlines::default();
     let mut last_heard = vec![Instant::now(); cap];
     let mut scan_buf = vec![f32::INFINITY; laser.beams];
-    let clock0 = Instant::now();
+    let mut clock0 = Instant::now();
     let max_steps = s.max_steps() + 1;
     let mut step_ns = StepTimes::new(args.step_times.clone(), max_steps as usize, clock0);
 
@@ -273,7 +278,8 @@ pub fn run(args: &ChildArgs) -> Result<(), WorldError> {
         on_time.iter_mut().for_each(|a| *a = false);
         let step_start = Instant::now();
         let wake_at = clock0 + dt.mul_f64((k + 1) as f64);
-        if !lockstep && step_start > wake_at {
+        let warming = !lockstep && k < REALTIME_WARMUP_STEPS;
+        if !lockstep && !warming && step_start > wake_at {
             missed.late_steps += 1;
         }
         loop {
@@ -291,7 +297,7 @@ pub fn run(args: &ChildArgs) -> Result<(), WorldError> {
                 }
             }
             let active = |i: &usize| world.robots[*i].slot == SLOT_ACTIVE;
-            if lockstep {
+            if lockstep || warming {
                 if (0..n).filter(active).all(|i| answered[i]) {
                     step_ns.push(sensed.elapsed());
                     break;
@@ -316,6 +322,10 @@ pub fn run(args: &ChildArgs) -> Result<(), WorldError> {
                 }
                 let _ = cmd_event.timed_wait(|_| {}, (wake_at - now).min(POLL));
             }
+        }
+        if warming {
+            // The clock starts now: step k + 1 ends dt from here.
+            clock0 = Instant::now() - dt.mul_f64((k + 1) as f64);
         }
         step(&mut world, &params, &cmds);
     }
