@@ -2,10 +2,10 @@
 //! [`Inputs`], and sends what [`Agent::step`] returns.
 //!
 //! It waits on its `robot/<i>/wake` event (notified by world-sim with each scan and, in
-//! lockstep, by the tracker with a frame that came late), never by sleeping. In lockstep the step for scan k uses the
-//! tracker's delivery of step k-1 (step 0: of step 0), which the tracker produces while the
-//! agents work on step k-1, so the tracker stays off the critical path and the inputs of every
-//! step are fixed: the run is deterministic.
+//! lockstep, by the tracker with a frame that came late), never by sleeping. In lockstep the
+//! step for scan k uses the tracker's delivery of step k-1 (step 0: of step 0), which the
+//! tracker produces while the agents work on step k-1, so the tracker stays off the critical
+//! path and the inputs of every step are fixed: the run is deterministic.
 
 use crate::agent::{Agent, Inputs};
 use crate::config::AgentConfig;
