@@ -31,8 +31,17 @@ pub fn main() -> i32 {
             out,
             rounds,
             loop_duration_s,
+            realtime_agents,
+            realtime_duration_s,
             run_id,
-        } => bench_command(agents, out, rounds, loop_duration_s, run_id),
+        } => bench_command(
+            agents,
+            out,
+            rounds,
+            loop_duration_s,
+            (realtime_agents, realtime_duration_s),
+            run_id,
+        ),
         Command::BenchEcho {
             transport,
             wait,
@@ -53,16 +62,25 @@ fn bench_command(
     out: Option<PathBuf>,
     rounds: usize,
     loop_duration_s: f64,
+    (realtime_agents, realtime_duration_s): (Vec<usize>, f64),
     run_id: Option<String>,
 ) -> i32 {
-    if agents.is_empty()
-        || agents
-            .iter()
-            .any(|&n| n == 0 || n > shared_types::MAX_ROBOTS)
-    {
+    let bad = |ns: &[usize]| ns.iter().any(|&n| n == 0 || n > shared_types::MAX_ROBOTS);
+    if agents.is_empty() || bad(&agents) {
         return user_error(&format!(
             "--agents {agents:?} is not allowed: each from 1 to {}",
             shared_types::MAX_ROBOTS
+        ));
+    }
+    if bad(&realtime_agents) {
+        return user_error(&format!(
+            "--realtime-agents {realtime_agents:?} is not allowed: each from 1 to {}",
+            shared_types::MAX_ROBOTS
+        ));
+    }
+    if !(realtime_duration_s.is_finite() && (1.0..=600.0).contains(&realtime_duration_s)) {
+        return user_error(&format!(
+            "--realtime-duration-s {realtime_duration_s} is not allowed: must be 1 to 600"
         ));
     }
     if rounds < 100 {
@@ -82,6 +100,8 @@ fn bench_command(
         rounds,
         loop_duration_s,
         run_prefix: run_id.unwrap_or_else(new_run_id),
+        realtime_agents,
+        realtime_duration_s,
     };
     let say = |m: &str| eprintln!("bench: {m}");
     match crate::bench::bench(&plan, &say) {

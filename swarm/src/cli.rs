@@ -36,6 +36,13 @@ pub enum Command {
         /// Simulated seconds of each control-loop run.
         #[arg(long, default_value_t = 20.0)]
         loop_duration_s: f64,
+        /// Agent counts of realtime runs of the open field (none by default): missed step
+        /// deadlines, world-sim's late steps, when the formation was assigned.
+        #[arg(long, value_delimiter = ',')]
+        realtime_agents: Vec<usize>,
+        /// Simulated (and wall) seconds of each realtime run.
+        #[arg(long, default_value_t = 30.0)]
+        realtime_duration_s: f64,
         /// Prefix of every run id of the bench (default: made from the pid and time).
         #[arg(long, hide = true)]
         run_id: Option<String>,

@@ -17,6 +17,10 @@ fn bench_writes_every_transport_and_loop_figure() {
             "300",
             "--loop-duration-s",
             "3",
+            "--realtime-agents",
+            "3",
+            "--realtime-duration-s",
+            "2",
             "--out",
             &out_s,
             "--run-id",
@@ -53,9 +57,22 @@ fn bench_writes_every_transport_and_loop_figure() {
     assert!(l["agent_rss_bytes"].as_u64().unwrap() > 1_000_000, "{l}");
     let s = &l["sense_to_act_ns"];
     assert!(0 < s["p50"].as_u64().unwrap() && s["p50"].as_u64() <= s["p99"].as_u64());
+    // The realtime run: world-sim's counts, at most one missed command a robot a step.
+    let r = &doc["realtime"].as_array().unwrap()[0];
+    assert_eq!(r["agents"], 3);
+    assert_eq!(r["dt_s"], 0.02);
+    let steps = r["steps"].as_u64().unwrap();
+    assert!(steps >= 90, "2 s of 0.02 s steps: {r}");
+    assert!(
+        r["missed_step_deadlines"].as_u64().unwrap() <= 3 * steps,
+        "{r}"
+    );
+    assert!(r["late_world_steps"].as_u64().unwrap() <= steps, "{r}");
     let stdout = String::from_utf8_lossy(&o.stdout);
     assert!(
-        stdout.contains("scan-service") && stdout.contains("3 agents"),
+        stdout.contains("scan-service")
+            && stdout.contains("3 agents")
+            && stdout.contains("realtime"),
         "{stdout}"
     );
     assert!(

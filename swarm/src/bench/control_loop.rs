@@ -25,8 +25,8 @@ pub struct LoopResult {
 }
 
 /// An open-field scenario of `n` robots standing at the FPs of an equilateral lattice behind
-/// the leader, driving straight for `duration_s`.
-pub fn open_field(n: usize, duration_s: f64) -> String {
+/// the leader, driving straight for `duration_s`, in `mode` ("lockstep" or "realtime").
+pub fn open_field(n: usize, duration_s: f64, mode: &str) -> String {
     let shape = Shape::new(ShapeKind::Equilateral, n, 0.36);
     let robots: String = shape
         .ideal_m
@@ -34,10 +34,21 @@ pub fn open_field(n: usize, duration_s: f64) -> String {
         .map(|p| format!("[[robots]]\npose = [{:.3}, {:.3}, 0.0]\n", p.x, p.y))
         .collect();
     format!(
-        "name = \"bench-open-{n}\"\nseed = 1\nmode = \"lockstep\"\ndt_s = 0.02\nduration_s = {duration_s}\n\
+        "name = \"bench-open-{n}\"\nseed = 1\nmode = \"{mode}\"\ndt_s = 0.02\nduration_s = {duration_s}\n\
          [formation]\nshape = \"equilateral\"\nshapes = [\"equilateral\"]\nspeed_mps = 0.07\ndestination = [30.0, 0.0]\n\
          [leader]\nwaypoints = [[0.0, 0.0], [30.0, 0.0]]\n{robots}"
     )
+}
+
+/// [`open_field`], parsed and checked.
+fn open_field_scenario(
+    n: usize,
+    duration_s: f64,
+    mode: &str,
+) -> Result<scenario::Scenario, String> {
+    let s = scenario::parse(&open_field(n, duration_s, mode), &[]).map_err(|e| e.to_string())?;
+    scenario::validate(&s).map_err(|e| e.to_string())?;
+    Ok(s)
 }
 
 /// Runs the loop with `n` agents for `duration_s` simulated seconds.
@@ -48,8 +59,7 @@ pub fn measure(
     n: usize,
     duration_s: f64,
 ) -> Result<LoopResult, String> {
-    let s = scenario::parse(&open_field(n, duration_s), &[]).map_err(|e| e.to_string())?;
-    scenario::validate(&s).map_err(|e| e.to_string())?;
+    let s = open_field_scenario(n, duration_s, "lockstep")?;
     let dir = out.join(format!("loop-{n}"));
     let times = dir.join("step_times.txt");
     let opts = RunOptions {
@@ -92,6 +102,52 @@ pub fn measure(
         realtime_factor,
         agent_rss_bytes,
         steps,
+    })
+}
+
+/// What a realtime run of N agents came to.
+pub struct RealtimeResult {
+    pub agents: usize,
+    pub dt_s: f64,
+    pub steps: u64,
+    /// Commands of active robots not in by the end of their step (world-sim's count).
+    pub missed_step_deadlines: u64,
+    /// Steps whose scans world-sim sent after the step had ended.
+    pub late_world_steps: u64,
+    /// When every robot first had its FP, s; `None` if never.
+    pub first_assignment_s: Option<f64>,
+}
+
+/// Runs the open field with `n` agents in realtime for `duration_s` simulated seconds.
+pub fn realtime(
+    bin_dir: &Path,
+    out: &Path,
+    run_id: &str,
+    n: usize,
+    duration_s: f64,
+) -> Result<RealtimeResult, String> {
+    let s = open_field_scenario(n, duration_s, "realtime")?;
+    let opts = RunOptions {
+        out_dir: out.join(format!("realtime-{n}")),
+        progress: false,
+        bin_dir: bin_dir.to_path_buf(),
+        run_id: run_id.to_string(),
+        trace: false,
+        step_times: None,
+    };
+    let outcome = run(&s, &opts).map_err(|e| e.to_string())?;
+    if let Some(why) = outcome.crashed {
+        return Err(why);
+    }
+    let r = &outcome.report;
+    let count = |k: &str| r[k].as_u64().ok_or(format!("report.json has no {k}"));
+    Ok(RealtimeResult {
+        agents: n,
+        dt_s: s.dt_s,
+        steps: count("steps")?,
+        missed_step_deadlines: count("missed_step_deadlines")?,
+        late_world_steps: count("late_world_steps")?,
+        first_assignment_s: r["first_assignment_s"].as_f64(),
     })
 }
 

@@ -43,6 +43,10 @@ pub struct BenchPlan {
     pub loop_duration_s: f64,
     /// Every run id of the bench starts with this.
     pub run_prefix: String,
+    /// Agent counts of the realtime runs (none by default).
+    pub realtime_agents: Vec<usize>,
+    /// Simulated seconds of each realtime run.
+    pub realtime_duration_s: f64,
 }
 
 /// Runs every measurement, writes bench.json, returns it.
@@ -82,11 +86,32 @@ pub fn bench(plan: &BenchPlan, say: &dyn Fn(&str)) -> Result<Value, String> {
             "agent_rss_bytes": r.agent_rss_bytes,
         }));
     }
+    let mut realtime = vec![];
+    for &n in &plan.realtime_agents {
+        say(&format!("realtime run with {n} agents"));
+        let id = format!("{}-realtime-{n}", plan.run_prefix);
+        let r = control_loop::realtime(
+            &plan.bin_dir,
+            &plan.out_dir,
+            &id,
+            n,
+            plan.realtime_duration_s,
+        )?;
+        realtime.push(json!({
+            "agents": r.agents,
+            "dt_s": r.dt_s,
+            "steps": r.steps,
+            "missed_step_deadlines": r.missed_step_deadlines,
+            "late_world_steps": r.late_world_steps,
+            "first_assignment_s": r.first_assignment_s,
+        }));
+    }
     let doc = json!({
         "machine": crate::sweep::machine(),
         "build": if cfg!(debug_assertions) { "debug" } else { "release" },
         "transport": transport,
         "loop": loops,
+        "realtime": realtime,
     });
     let path = plan.out_dir.join("bench.json");
     std::fs::write(
@@ -123,13 +148,34 @@ pub fn table(doc: &Value) -> String {
     for l in doc["loop"].as_array().into_iter().flatten() {
         out.push(format!(
             "  {:>3} agents       {:>8} / {:<8}             {:>8} / {:<8}      {:>8}   {:>6.1} MB",
-            l["agents"],
+            l["agents"].as_u64().unwrap_or(0),
             us(&l["sense_to_act_ns"]["p50"]),
             us(&l["sense_to_act_ns"]["p99"]),
             us(&l["unix_datagram_sense_to_act_ns"]["p50"]),
             us(&l["unix_datagram_sense_to_act_ns"]["p99"]),
             l["realtime_factor"],
             l["agent_rss_bytes"].as_f64().unwrap_or(0.0) / 1e6
+        ));
+    }
+    let realtime = doc["realtime"].as_array().into_iter().flatten();
+    for (i, r) in realtime.enumerate() {
+        if i == 0 {
+            out.push(
+                "realtime           steps   missed step deadlines   late world steps   assigned at"
+                    .into(),
+            );
+        }
+        let commands = r["steps"].as_f64().unwrap_or(0.0) * r["agents"].as_f64().unwrap_or(0.0);
+        let missed = r["missed_step_deadlines"].as_f64().unwrap_or(0.0);
+        out.push(format!(
+            "  {:>3} agents     {:>7}   {:>21}   {:>16}   {}",
+            r["agents"].as_u64().unwrap_or(0),
+            r["steps"].as_u64().unwrap_or(0),
+            format!("{missed} ({:.1}%)", 100.0 * missed / commands.max(1.0)),
+            r["late_world_steps"].as_u64().unwrap_or(0),
+            r["first_assignment_s"]
+                .as_f64()
+                .map_or("never".into(), |t| format!("{t:.2} s"))
         ));
     }
     out.join("\n")
