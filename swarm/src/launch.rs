@@ -90,9 +90,7 @@ pub fn spawn_logged(
             }
             if let Some(c) = cpu {
                 // Best effort: a CPU taken away meanwhile leaves the child where it was.
-                let mut set: libc::cpu_set_t = core::mem::zeroed();
-                libc::CPU_SET(c, &mut set);
-                libc::sched_setaffinity(0, core::mem::size_of::<libc::cpu_set_t>(), &set);
+                affinity::set(&affinity::of(&[c]));
             }
             Ok(())
         });
@@ -106,13 +104,10 @@ pub fn spawn_logged(
 /// The CPUs this process may run on (empty if that cannot be told).
 pub fn allowed_cpus() -> Vec<usize> {
     #[cfg(target_os = "linux")]
-    unsafe {
-        let mut set: libc::cpu_set_t = core::mem::zeroed();
-        if libc::sched_getaffinity(0, core::mem::size_of::<libc::cpu_set_t>(), &mut set) == 0 {
-            return (0..libc::CPU_SETSIZE as usize)
-                .filter(|&c| libc::CPU_ISSET(c, &set))
-                .collect();
-        }
+    if let Some(set) = affinity::get() {
+        return (0..libc::CPU_SETSIZE as usize)
+            .filter(|&c| unsafe { libc::CPU_ISSET(c, &set) })
+            .collect();
     }
     vec![]
 }
@@ -175,31 +170,48 @@ pub struct Pinned {
 }
 
 /// Keeps this thread on `cpus` (best effort: `None` if the OS refuses).
+#[cfg(target_os = "linux")]
 pub fn pin_this_thread(cpus: &[usize]) -> Option<Pinned> {
-    #[cfg(target_os = "linux")]
-    unsafe {
-        let size = core::mem::size_of::<libc::cpu_set_t>();
-        let mut before: libc::cpu_set_t = core::mem::zeroed();
-        if libc::sched_getaffinity(0, size, &mut before) != 0 {
-            return None;
-        }
-        let mut set: libc::cpu_set_t = core::mem::zeroed();
-        cpus.iter().for_each(|&c| libc::CPU_SET(c, &mut set));
-        if libc::sched_setaffinity(0, size, &set) != 0 {
-            return None;
-        }
-        return Some(Pinned { before });
-    }
-    #[allow(unreachable_code)]
+    let before = affinity::get()?;
+    affinity::set(&affinity::of(cpus)).then_some(Pinned { before })
+}
+
+/// Keeps this thread on `cpus`: not on this OS.
+#[cfg(not(target_os = "linux"))]
+pub fn pin_this_thread(_cpus: &[usize]) -> Option<Pinned> {
     None
 }
 
 impl Drop for Pinned {
     fn drop(&mut self) {
         #[cfg(target_os = "linux")]
-        unsafe {
-            libc::sched_setaffinity(0, core::mem::size_of::<libc::cpu_set_t>(), &self.before);
-        }
+        affinity::set(&self.before);
+    }
+}
+
+/// The calling thread's CPU set (Linux).
+#[cfg(target_os = "linux")]
+mod affinity {
+    const SIZE: usize = core::mem::size_of::<libc::cpu_set_t>();
+
+    /// The set of `cpus`.
+    pub fn of(cpus: &[usize]) -> libc::cpu_set_t {
+        let mut set: libc::cpu_set_t = unsafe { core::mem::zeroed() };
+        cpus.iter()
+            .for_each(|&c| unsafe { libc::CPU_SET(c, &mut set) });
+        set
+    }
+
+    /// This thread's set, or `None` if the OS will not tell.
+    pub fn get() -> Option<libc::cpu_set_t> {
+        let mut set: libc::cpu_set_t = unsafe { core::mem::zeroed() };
+        (unsafe { libc::sched_getaffinity(0, SIZE, &mut set) } == 0).then_some(set)
+    }
+
+    /// Sets this thread's set; false if the OS refuses. One system call: safe between fork
+    /// and exec.
+    pub fn set(set: &libc::cpu_set_t) -> bool {
+        unsafe { libc::sched_setaffinity(0, SIZE, set) == 0 }
     }
 }
 
