@@ -117,7 +117,8 @@ pub fn run(args: &ChildArgs) -> Result<(), OpenError> {
                 scan = Some(Box::new(*s));
             }
         }
-        // Between rounds no bids come, and looking costs a look at every agent's connection.
+        // Between rounds only an agent ahead sends bids (they wait), and looking costs a look
+        // at every agent's connection.
         if agent.formation().round_open() {
             let before = bids.len();
             for sub in &bids_subs {
@@ -125,9 +126,9 @@ pub fn run(args: &ChildArgs) -> Result<(), OpenError> {
                     bids.push(*b);
                 }
             }
-            // In the order they were sent, whatever order the services gave them in.
+            // In round order, whatever order the services gave them in.
             if bids.len() > before {
-                bids.sort_by_key(|b| (b.step, b.robot));
+                bids.sort_by_key(|b| (b.epoch, b.round, b.robot));
             }
         }
         let Some(s) = scan.as_deref() else { continue };
@@ -155,12 +156,11 @@ pub fn run(args: &ChildArgs) -> Result<(), OpenError> {
             markers.iter().rev().find(|m| m.step <= k)
         };
         let marker_poses = frame.map_or(&[][..], |f| &f.poses[..]);
-        // A round resolves with the bids sent at its step only; those of a later step are a
-        // round a faster agent has opened already. (Keeping every bid of the last steps made
-        // 4,000 of them to copy each step of a 256-robot election.)
-        let from = agent.formation().round_step().unwrap_or(k);
-        bids.retain(|b| b.step >= from);
-        let heard_bids: Vec<Bids> = bids.iter().copied().filter(|b| b.step < k).collect();
+        // Answers to rounds this agent has closed are of no use; those to a later round are
+        // from an agent ahead, and kept for it. (Keeping every bid of the last steps made
+        // 4,000 of them to look through each step of a 256-robot election.)
+        let from = agent.formation().round_id();
+        bids.retain(|b| (b.epoch, b.round) >= (from.epoch, from.round));
         let inputs = Inputs {
             step: k,
             t_s: s.t_s,
@@ -170,7 +170,7 @@ pub fn run(args: &ChildArgs) -> Result<(), OpenError> {
                 ranges_m: s.ranges(),
             },
             markers: marker_poses,
-            bids: &heard_bids,
+            bids: &bids,
             flags: inbox.heard(k),
         };
         let out = agent.step(&inputs);

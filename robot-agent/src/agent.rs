@@ -20,6 +20,7 @@ use crate::join::{formation_from_flags, join_fp};
 use crate::leader::{leader_cmd, path, LeaderState};
 use crate::perception::{is_free, objects, sightings, Object, ScanView, Sighting};
 use crate::rejoin::{Rebuilt, Rejoin};
+use crate::round::{Answers, RoundId};
 use crate::scaling::min_scale;
 use crate::velocity::velocity;
 use crate::wall_follow::{should_follow, wall_speed};
@@ -44,8 +45,8 @@ pub struct Inputs<'a> {
     pub scan: ScanView<'a>,
     /// The tracker's detections for this step, one per robot (`None`: not detected).
     pub markers: &'a [Option<Pose>],
-    /// Bids heard from every agent (this one's included) over the last few steps; the step
-    /// picks those of the round it resolves by their stamp.
+    /// Answers heard from every agent (this one's included) to the open round and later ones;
+    /// the step picks those of the round it resolves by their epoch and round.
     pub bids: &'a [Bids],
     /// Flags heard over the last few steps; the newest of each robot counts.
     pub flags: &'a [Flags],
@@ -122,7 +123,7 @@ impl Agent {
             cfg.shapes.clone(),
             cfg.params.spacing_m,
             min,
-            cfg.round_lag_steps,
+            cfg.round_timeout_steps,
         )
         .expecting(cfg.robots);
         let joining = cfg.robot >= cfg.robots;
@@ -190,7 +191,7 @@ impl Agent {
                 self.heard_lag_m[r] = f.lag_m as f64;
             }
         }
-        let decode = |epoch: u32, step: u64| decode_bids(inp.bids, epoch, step);
+        let decode = |id: RoundId| decode_answers(inp.bids, id);
         // A newcomer holds no formation of its own until it has learnt the others'.
         let changes = if self.joining && !self.formation.set_off {
             vec![]
@@ -237,7 +238,7 @@ impl Agent {
         };
         let objs = objects(&inp.scan, &seen, self.cfg.radius_m, self.cfg.r_scan_m);
         let bids = if self.formation.round_opened_at(inp.step) {
-            self.make_bids(inp.step, &inp.scan, &seen)
+            self.make_bids(&inp.scan, &seen)
         } else {
             None
         };
@@ -460,15 +461,23 @@ impl Agent {
         }
     }
 
-    /// This robot's bids for every assignment that takes bids in the open round.
-    fn make_bids(&self, step: u64, scan: &ScanView, seen: &[Sighting]) -> Option<Bids> {
-        let own = self.own?;
+    /// This robot's answer to the open round, if it is to answer: its bids for every
+    /// assignment that takes bids, none if it cannot bid (no pose of its own yet, no LL in
+    /// sight).
+    fn make_bids(&self, scan: &ScanView, seen: &[Sighting]) -> Option<Bids> {
         let me = self.cfg.robot;
+        let id = self.formation.open_round()?;
+        if self.formation.answering().binary_search(&me).is_err() {
+            return None;
+        }
         let mut out = Bids {
-            step,
-            epoch: self.formation.epoch,
+            epoch: id.epoch,
+            round: id.round,
             robot: me as u16,
             ..Bids::default()
+        };
+        let Some(own) = self.own else {
+            return Some(out);
         };
         for a in self.formation.bidding() {
             let code = a.kind.code();
@@ -525,7 +534,7 @@ impl Agent {
                 _ => {}
             }
         }
-        (out.count > 0).then_some(out)
+        Some(out)
     }
 
     /// Whether the FP these errors point at is free as far as this robot's scan shows: no
@@ -860,17 +869,22 @@ fn hear(flags: &[Flags], epoch: u32, fl: Option<usize>) -> Heard {
     }
 }
 
-/// The bids of epoch `epoch` sent at step `step`, as plain values; malformed entries dropped.
-fn decode_bids(msgs: &[Bids], epoch: u32, step: u64) -> Vec<Bid> {
-    let mut out = Vec::new();
-    for m in msgs.iter().filter(|m| m.epoch == epoch && m.step == step) {
+/// The answers to round `id`: who answered, and their bids as plain values (malformed
+/// entries dropped).
+fn decode_answers(msgs: &[Bids], id: RoundId) -> Answers {
+    let mut out = Answers::default();
+    for m in msgs
+        .iter()
+        .filter(|m| m.epoch == id.epoch && m.round == id.round)
+    {
+        out.from.push(m.robot as usize);
         for e in m.entries() {
             let Some(shape) = ShapeKind::from_code(e.shape) else {
                 continue;
             };
             let cost = e.cost_m as f64;
             if cost.is_finite() && cost >= 0.0 {
-                out.push(Bid {
+                out.bids.push(Bid {
                     robot: m.robot as usize,
                     shape,
                     fp: e.fp as usize,
@@ -879,6 +893,8 @@ fn decode_bids(msgs: &[Bids], epoch: u32, step: u64) -> Vec<Bid> {
             }
         }
     }
+    out.from.sort_unstable();
+    out.from.dedup();
     out
 }
 

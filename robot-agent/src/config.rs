@@ -29,9 +29,11 @@ pub struct AgentConfig {
     pub shape: ShapeKind,
     pub shapes: Vec<ShapeKind>,
     pub speed_mps: f64,
-    /// Steps between sending a round's bids and resolving it: 1 in lockstep (every bid of a
-    /// step is delivered before the next), a few in realtime to let late ones arrive.
-    pub round_lag_steps: u64,
+    /// Steps an assignment round waits at most for every answer: 1 in lockstep (every answer
+    /// of a step is delivered before the next); in realtime as long as a member may stay
+    /// silent before it counts as failed (an agent that lags that far is taken for failed
+    /// anyway), so that an agent the machine keeps waiting does not miss the round.
+    pub round_timeout_steps: u64,
     /// Angle between laser beams, rad: the step of the escape search.
     pub beam_resolution_rad: f64,
     /// A member whose flags have not been heard for this many steps has failed: 25 (0.5 s at
@@ -44,6 +46,10 @@ pub struct AgentConfig {
 
 impl AgentConfig {
     pub fn from_scenario(s: &Scenario, robot: usize) -> Self {
+        let heartbeat_loss_steps = match s.mode {
+            Mode::Lockstep => 25,
+            Mode::Realtime => 40,
+        };
         Self {
             robot,
             robots: s.robot_count(),
@@ -59,14 +65,11 @@ impl AgentConfig {
             shapes: s.formation.shapes.clone(),
             beam_resolution_rad: core::f64::consts::TAU / s.laser.beams as f64,
             speed_mps: s.formation.speed_mps,
-            round_lag_steps: match s.mode {
+            round_timeout_steps: match s.mode {
                 Mode::Lockstep => 1,
-                Mode::Realtime => 3,
+                Mode::Realtime => heartbeat_loss_steps,
             },
-            heartbeat_loss_steps: match s.mode {
-                Mode::Lockstep => 25,
-                Mode::Realtime => 40,
-            },
+            heartbeat_loss_steps,
         }
     }
 

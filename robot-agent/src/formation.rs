@@ -4,6 +4,7 @@
 
 use crate::assignment::{Assignment, Bid, Phase};
 use crate::morphing::choose;
+use crate::round::{Answers, RoundId, Rounds};
 use crate::scaling::next_scale;
 use shared_types::params::Params;
 use shared_types::shape::ShapeKind;
@@ -86,9 +87,7 @@ pub struct Formation {
     pub min_scale: f64,
     pub last_morph_s: Option<f64>,
     evaluation: Option<Evaluation>,
-    /// The step at which the open round's bids were sent.
-    round_step: Option<u64>,
-    round_lag: u64,
+    rounds: Rounds,
     /// Robots the leader election waits for, and the rounds it has waited.
     expected_robots: usize,
     election_rounds: u32,
@@ -112,7 +111,7 @@ impl Formation {
         shapes: Vec<ShapeKind>,
         spacing_m: f64,
         min_scale: f64,
-        round_lag: u64,
+        round_timeout_steps: u64,
     ) -> Self {
         Self {
             epoch: 0,
@@ -123,8 +122,7 @@ impl Formation {
             min_scale,
             last_morph_s: None,
             evaluation: None,
-            round_step: None,
-            round_lag: round_lag.max(1),
+            rounds: Rounds::new(round_timeout_steps),
             expected_robots: 0,
             election_rounds: 0,
             failed: vec![],
@@ -135,20 +133,62 @@ impl Formation {
         }
     }
 
-    /// Whether a round opened at this step: the agent sends its bids for [`Formation::bidding`].
+    /// Whether a round opened at this step: the agent answers it, if it is one of
+    /// [`Formation::answering`], with its bids for [`Formation::bidding`].
     pub fn round_opened_at(&self, step: u64) -> bool {
-        self.round_step == Some(step)
+        self.rounds.opened_at(step)
     }
 
-    /// The step the open round's bids were sent at: the only bids it resolves with.
-    pub fn round_step(&self) -> Option<u64> {
-        self.round_step
+    /// The open round, if one is.
+    pub fn open_round(&self) -> Option<RoundId> {
+        self.rounds.open_number().map(|round| RoundId {
+            epoch: self.epoch,
+            round,
+        })
     }
 
-    /// Whether a round is open: its bids are on their way (every agent opens the same rounds
-    /// at the same steps, so between rounds no bids come).
+    /// The open round, else the next: answers to earlier rounds are of no use any more.
+    pub fn round_id(&self) -> RoundId {
+        RoundId {
+            epoch: self.epoch,
+            round: self.rounds.current_number(),
+        }
+    }
+
+    /// Whether a round is open (between rounds only an agent ahead of this one sends bids).
     pub fn round_open(&self) -> bool {
-        self.round_step.is_some()
+        self.rounds.is_open()
+    }
+
+    /// Opens a round at `step`, whatever the phase (tests that set the assignment by hand).
+    #[cfg(test)]
+    pub(crate) fn open_round_for_test(&mut self, step: u64) {
+        self.rounds.open(step);
+    }
+
+    /// The robots that answer the open round: those without an FP in an assignment that
+    /// takes bids (in the first election every robot of the run, from 0), ascending.
+    pub fn answering(&self) -> Vec<usize> {
+        let mut out = vec![];
+        for a in self.bidding() {
+            if a.phase == Phase::ElectLeader {
+                match self.members.is_empty() {
+                    true => out.extend(0..self.expected_robots),
+                    false => out.extend_from_slice(&self.members),
+                }
+                continue;
+            }
+            let mut taken: Vec<usize> = a.robot_of_fp.iter().flatten().copied().collect();
+            taken.sort_unstable();
+            out.extend(
+                self.members
+                    .iter()
+                    .filter(|m| taken.binary_search(m).is_err()),
+            );
+        }
+        out.sort_unstable();
+        out.dedup();
+        out
     }
 
     /// The assignments that take bids in the open round.
@@ -168,15 +208,15 @@ impl Formation {
         self.evaluation.is_some()
     }
 
-    /// One step: scale, resolve the round that is due, finish or start an evaluation, open
-    /// the next round. `bids` are this epoch's bids sent at the open round's step.
+    /// One step: scale, resolve the round if it is due, finish or start an evaluation, open
+    /// the next round. `answers` gives what was heard in a round.
     pub fn step(
         &mut self,
         step: u64,
         t_s: f64,
         dt_s: f64,
         heard: Heard,
-        bids: &dyn Fn(u32, u64) -> Vec<Bid>,
+        answers: &dyn Fn(RoundId) -> Answers,
         p: &Params,
     ) -> Vec<Change> {
         let mut changes = vec![];
@@ -187,8 +227,16 @@ impl Formation {
         }
         self.scale = next_scale(self.scale, heard.obstacle_in_scan, p, dt_s, self.min_scale);
 
-        if let Some(sent) = self.round_step.filter(|&s| step >= s + self.round_lag) {
-            let heard_bids = bids(self.epoch, sent);
+        let id = self.round_id();
+        let mut heard_in_round: Option<Answers> = None;
+        let due = self.rounds.due(step, || {
+            let a = answers(id);
+            let all = a.all_of(&self.answering());
+            heard_in_round = Some(a);
+            all
+        });
+        if due {
+            let heard_bids = heard_in_round.unwrap_or_else(|| answers(id)).bids;
             if self.current.phase == Phase::ElectLeader && !self.election_complete(&heard_bids) {
                 // Wait (a while) for every robot of the run to bid, so that a robot whose
                 // marker was missing at the first round is not left out of the formation.
@@ -209,7 +257,7 @@ impl Formation {
                     c.resolve(&heard_bids);
                 }
             }
-            self.round_step = None;
+            self.rounds.close();
         }
 
         if self.evaluation.as_ref().is_some_and(Evaluation::finished) {
@@ -219,15 +267,13 @@ impl Formation {
             }
         }
 
-        let on_grid = step.is_multiple_of(self.round_lag);
-        if on_grid && self.evaluation.is_none() && self.current.phase == Phase::Done {
+        if self.evaluation.is_none() && self.current.phase == Phase::Done {
             self.maybe_evaluate(heard);
         }
-        if on_grid
-            && self.round_step.is_none()
+        if !self.rounds.is_open()
             && (self.current.phase != Phase::Done || self.evaluation.is_some())
         {
-            self.round_step = Some(step);
+            self.rounds.open(step);
         }
         changes
     }
@@ -256,8 +302,8 @@ impl Formation {
         self.expected_robots = self.members.len();
         self.election_rounds = 0;
         self.evaluation = None;
-        self.round_step = None;
         self.epoch += 1;
+        self.rounds.restart();
         self.rebuilds += 1;
         self.last_rebuild = Some(Request { from_fp, ..r });
         Some(Change::Rebuilt {
@@ -285,7 +331,7 @@ impl Formation {
         self.scale = scale.clamp(self.min_scale, 1.0);
         self.set_off = true;
         self.evaluation = None;
-        self.round_step = None;
+        self.rounds.restart();
     }
 
     fn election_complete(&self, bids: &[Bid]) -> bool {
@@ -317,6 +363,7 @@ impl Formation {
             return;
         };
         self.epoch += 1;
+        self.rounds.restart();
         let candidates = kinds
             .into_iter()
             .map(|k| Assignment::with_leader(k, spacing, n, fl))
@@ -372,8 +419,8 @@ mod tests {
 
     const P: fn() -> Params = Params::default;
 
-    fn no_bids(_: u32, _: u64) -> Vec<Bid> {
-        vec![]
+    fn no_bids(_: RoundId) -> Answers {
+        Answers::default()
     }
 
     /// A formation of 3 with robot 0 leading, in `shape`, assigned.
@@ -455,7 +502,7 @@ mod tests {
             (_, _) => 0.2,
         };
         let round = |fp: usize| {
-            move |_: u32, _: u64| -> Vec<Bid> {
+            move |_: RoundId| -> Answers {
                 let robot = fp; // robot 1 takes FP1, robot 2 FP2
                 [Line, Equilateral, Right]
                     .into_iter()
@@ -488,13 +535,13 @@ mod tests {
             0.28,
             0.02,
             clear,
-            &|_, _| {
-                vec![Bid {
+            &|_| -> Answers {
+                Answers::from(vec![Bid {
                     robot: 1,
                     shape: Equilateral,
                     fp: 1,
                     cost_m: 0.3,
-                }]
+                }])
             },
             &P(),
         );
@@ -503,13 +550,13 @@ mod tests {
             0.30,
             0.02,
             clear,
-            &|_, _| {
-                vec![Bid {
+            &|_| -> Answers {
+                Answers::from(vec![Bid {
                     robot: 2,
                     shape: Equilateral,
                     fp: 2,
                     cost_m: 0.3,
-                }]
+                }])
             },
             &P(),
         );
@@ -518,8 +565,8 @@ mod tests {
         // A later evaluation succeeds.
         let mut t = 0.32;
         for k in 16..60 {
-            let bids = |_: u32, _: u64| {
-                vec![
+            let bids = |_: RoundId| {
+                Answers::from(vec![
                     Bid {
                         robot: 1,
                         shape: Equilateral,
@@ -532,7 +579,7 @@ mod tests {
                         fp: 2,
                         cost_m: 0.3,
                     },
-                ]
+                ])
             };
             if !f.step(k, t, 0.02, clear, &bids, &P()).is_empty() {
                 break;
@@ -617,7 +664,7 @@ mod transition_tests {
                 let open: Vec<(ShapeKind, usize)> = f.bidding().iter().flat_map(|a| a.open_fps().into_iter().map(move |fp| (a.kind, fp))).collect();
                 let bids: Vec<Bid> = open.iter().flat_map(|&(shape, fp)| (1..n).map(move |robot| (shape, fp, robot))).map(|(shape, fp, robot)| Bid { robot, shape, fp, cost_m: *c.next().unwrap() }).collect();
                 let before = f.current.clone();
-                let changes = f.step(step, step as f64 * 0.5, 0.02, heard, &|_, _| bids.clone(), &Params::default());
+                let changes = f.step(step, step as f64 * 0.5, 0.02, heard, &|_| bids.clone().into(), &Params::default());
                 prop_assert!(connected_to_leader(&f.current.adjacency(n), 0, &members));
                 prop_assert_eq!(f.current.leader(), Some(0));
                 if !changes.is_empty() {
@@ -645,7 +692,14 @@ mod rebuild_tests {
             }),
             ..Heard::default()
         };
-        let changes = f.step(100, 2.0, 0.02, heard, &|_, _| vec![], &Params::default());
+        let changes = f.step(
+            100,
+            2.0,
+            0.02,
+            heard,
+            &|_| Answers::default(),
+            &Params::default(),
+        );
         assert_eq!(
             changes,
             vec![Change::Rebuilt {
@@ -659,13 +713,13 @@ mod rebuild_tests {
         assert_eq!(f.current.shape.len(), 3);
         assert_eq!(f.current.robot_of_fp, vec![Some(0), Some(1), None]);
         // Robot 3 takes FP2 in the next round.
-        let bids = |_: u32, _: u64| {
-            vec![Bid {
+        let bids = |_: RoundId| {
+            Answers::from(vec![Bid {
                 robot: 3,
                 shape: ShapeKind::Line,
                 fp: 2,
                 cost_m: 0.36,
-            }]
+            }])
         };
         f.step(101, 2.02, 0.02, Heard::default(), &bids, &Params::default());
         assert_eq!(f.current.robot_of_fp, vec![Some(0), Some(1), Some(3)]);
@@ -676,7 +730,14 @@ mod rebuild_tests {
             ..heard
         };
         assert!(f
-            .step(102, 2.04, 0.02, late, &|_, _| vec![], &Params::default())
+            .step(
+                102,
+                2.04,
+                0.02,
+                late,
+                &|_| Answers::default(),
+                &Params::default()
+            )
             .is_empty());
     }
 
@@ -710,9 +771,23 @@ mod rebuild_tests {
         // robot 2, silent and without a FP, is then dropped from FP 1 on: a line of 2.
         let mut f = line_of_four();
         let p = Params::default();
-        f.step(100, 2.0, 0.02, request(1, 1, false, 0), &|_, _| vec![], &p);
+        f.step(
+            100,
+            2.0,
+            0.02,
+            request(1, 1, false, 0),
+            &|_| Answers::default(),
+            &p,
+        );
         assert_eq!(f.current.shape.len(), 3);
-        let c = f.step(101, 2.02, 0.02, request(1, 2, false, 1), &|_, _| vec![], &p);
+        let c = f.step(
+            101,
+            2.02,
+            0.02,
+            request(1, 2, false, 1),
+            &|_| Answers::default(),
+            &p,
+        );
         assert_eq!(c.len(), 1);
         assert_eq!(f.members, vec![0, 3]);
         assert_eq!(f.current.shape.len(), 2);
@@ -724,7 +799,14 @@ mod rebuild_tests {
     fn a_newcomer_joins_from_its_neighbours_fp_never_the_fls() {
         let mut f = line_of_four();
         let p = Params::default();
-        let c = f.step(100, 2.0, 0.02, request(2, 7, true, 0), &|_, _| vec![], &p);
+        let c = f.step(
+            100,
+            2.0,
+            0.02,
+            request(2, 7, true, 0),
+            &|_| Answers::default(),
+            &p,
+        );
         assert_eq!(
             c,
             vec![Change::Rebuilt {
@@ -738,18 +820,39 @@ mod rebuild_tests {
         assert_eq!(f.current.robot_of_fp[..3], [Some(0), Some(1), None]);
         // Next to the FL: the rebuild starts at FP 1, the FL keeps FP 0.
         let mut f = line_of_four();
-        f.step(100, 2.0, 0.02, request(0, 7, true, 0), &|_, _| vec![], &p);
+        f.step(
+            100,
+            2.0,
+            0.02,
+            request(0, 7, true, 0),
+            &|_| Answers::default(),
+            &p,
+        );
         assert_eq!(f.current.leader(), Some(0));
         assert_eq!(f.current.robot_of_fp[1], None);
         // A member asking to join, or a join before the formation set off: nothing.
         let mut f = line_of_four();
         assert!(f
-            .step(100, 2.0, 0.02, request(2, 3, true, 0), &|_, _| vec![], &p)
+            .step(
+                100,
+                2.0,
+                0.02,
+                request(2, 3, true, 0),
+                &|_| Answers::default(),
+                &p
+            )
             .is_empty());
         let mut f = line_of_four();
         f.set_off = false;
         assert!(f
-            .step(100, 2.0, 0.02, request(2, 7, true, 0), &|_, _| vec![], &p)
+            .step(
+                100,
+                2.0,
+                0.02,
+                request(2, 7, true, 0),
+                &|_| Answers::default(),
+                &p
+            )
             .is_empty());
     }
 }

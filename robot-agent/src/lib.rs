@@ -16,6 +16,7 @@
 //! - [`leader`]: the formation leader's waypoint following;
 //! - [`rejoin`]: the FL slowing down while robots rejoin after a rebuild (not in the paper);
 //! - [`formation`]: the formation as every agent holds it (assignment, scale, morphs);
+//! - [`round`]: the assignment's rounds, and when one closes (every answer in);
 //! - [`join`]: a robot added to a running formation;
 //! - [`agent`]: one control step, tying them together;
 //! - [`inbox`]: the flags the agent has heard (each robot's newest), for the adapter.
@@ -35,6 +36,7 @@ pub mod leader;
 pub mod morphing;
 pub mod perception;
 pub mod rejoin;
+pub mod round;
 pub mod scaling;
 pub mod velocity;
 pub mod wall_follow;

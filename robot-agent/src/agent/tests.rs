@@ -118,6 +118,8 @@ fn a_bid_counts_only_the_leaders_in_sight() {
         fp: 1,
         cost_m: 0.0,
     }]);
+    a.formation.members = vec![0, 1, 2];
+    a.formation.open_round_for_test(7);
     a.own = Some(Pose::new(-0.312, -0.18, 0.0));
     // Robot 2 sees robot 0 where FP2 wants it (0.36 m to its left) but the FL 0.05 m off.
     let h = 0.36 * 3f64.sqrt() / 2.0;
@@ -131,15 +133,21 @@ fn a_bid_counts_only_the_leaders_in_sight() {
             rel_m: DVec2::new(h + 0.05, 0.18),
         },
     ];
-    let b = a.make_bids(7, &scan(), &seen).unwrap();
+    let b = a.make_bids(&scan(), &seen).unwrap();
     assert_eq!(b.entries()[0].fp, 2);
     // Mean of 0.0 (robot 0) and 0.05 (the FL).
     assert!((b.entries()[0].cost_m as f64 - 0.025).abs() < 1e-6);
     // With the FL beyond R_scan only robot 0 counts.
-    let b = a.make_bids(7, &scan(), &seen[..1]).unwrap();
+    let b = a.make_bids(&scan(), &seen[..1]).unwrap();
     assert!((b.entries()[0].cost_m as f64).abs() < 1e-6);
-    // With neither in sight the robot cannot bid.
-    assert!(a.make_bids(7, &scan(), &[]).is_none());
+    // With neither in sight the robot cannot bid: it answers with no bid.
+    let b = a.make_bids(&scan(), &[]).unwrap();
+    assert_eq!((b.count, b.epoch, b.round, b.robot), (0, 0, 0, 2));
+    // Robot 0 has its FP: it does not answer.
+    let mut zero = Agent::new(AgentConfig::from_scenario(&s, 0));
+    zero.formation = a.formation.clone();
+    zero.own = Some(Pose::new(-0.312, 0.18, 0.0));
+    assert!(zero.make_bids(&scan(), &seen).is_none());
 }
 
 #[test]
@@ -211,7 +219,7 @@ proptest! {
         let scan = ScanView { angle_min_rad: -core::f64::consts::PI, angle_increment_rad: core::f64::consts::TAU / 360.0, ranges_m: &ranges };
         let mut bids = vec![];
         for r in 0..3u16 {
-            let mut b = Bids { step: 0, epoch: 0, robot: r, ..Bids::default() };
+            let mut b = Bids { epoch: 0, round: 0, robot: r, ..Bids::default() };
             b.push(BidEntry { fp: 0, shape: 1, _pad: 0, cost_m: if r == 1 { cost as f32 } else { 9.0 } });
             bids.push(b);
         }
@@ -222,5 +230,64 @@ proptest! {
             let (l, r) = (out.v_mps - out.omega_radps * half_base, out.v_mps + out.omega_radps * half_base);
             prop_assert!(l.abs() <= limit + 1e-9 && r.abs() <= limit + 1e-9, "wheels {l} {r}");
         }
+    }
+}
+
+/// `robots` robots in realtime, one at each FP of an equilateral lattice, in order.
+fn realtime_lattice(robots: usize) -> Scenario {
+    let shape = shared_types::shape::Shape::new(ShapeKind::Equilateral, robots, 0.36);
+    let poses: String = shape
+        .ideal_m
+        .iter()
+        .map(|p| format!("[[robots]]\npose = [{:.3}, {:.3}, 0.0]\n", p.x, p.y))
+        .collect();
+    let text = format!(
+        "name = \"lattice\"\nmode = \"realtime\"\n[formation]\nshape = \"equilateral\"\n\
+         destination = [5.0, 0.0]\n[leader]\nwaypoints = [[0.0, 0.0], [5.0, 0.0]]\n{poses}"
+    );
+    parse(&text, &[]).unwrap()
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(24))]
+    /// In realtime agents run late and skip steps, and an answer reaches each agent after a
+    /// delay of its own: every agent still resolves every round with the same answers, so
+    /// all hold the same assignment, one robot to each FP.
+    #[test]
+    fn late_answers_and_skipped_steps_do_not_split_the_assignment(
+        delays in proptest::collection::vec(0u64..10, 7 * 7 * 200),
+        skips in proptest::collection::vec(proptest::bool::weighted(0.3), 7 * 200),
+    ) {
+        let n = 7;
+        let s = realtime_lattice(n);
+        let mut agents: Vec<Agent> = (0..n).map(|i| Agent::new(AgentConfig::from_scenario(&s, i))).collect();
+        let markers: Vec<Option<Pose>> = s.robots.iter().map(|r| Some(r.pose())).collect();
+        // Everything sent: (step it arrives at agent i, for i), the message.
+        let mut sent: Vec<(Vec<u64>, Bids)> = vec![];
+        let mut flags: Vec<Flags> = vec![];
+        for k in 0..200u64 {
+            let mut out_flags = vec![];
+            for (i, a) in agents.iter_mut().enumerate() {
+                if skips[i * 200 + k as usize] {
+                    continue;
+                }
+                let heard: Vec<Bids> = sent.iter().filter(|(at, _)| at[i] <= k).map(|(_, b)| *b).collect();
+                let out = a.step(&Inputs { step: k, t_s: k as f64 * 0.02, scan: scan(), markers: &markers, bids: &heard, flags: &flags });
+                if let Some(b) = out.bids {
+                    let at = (0..n).map(|j| k + 1 + delays[((i * n + j) * 200) + k as usize]).collect();
+                    sent.push((at, b));
+                }
+                out_flags.push(out.flags);
+            }
+            flags.extend(out_flags);
+        }
+        let first = agents[0].assignment().clone();
+        prop_assert_eq!(first.phase, Phase::Done);
+        for a in &agents {
+            prop_assert_eq!(a.assignment(), &first);
+        }
+        let mut robots: Vec<usize> = first.robot_of_fp.iter().flatten().copied().collect();
+        robots.sort_unstable();
+        prop_assert_eq!(robots, (0..n).collect::<Vec<_>>());
     }
 }

@@ -17,14 +17,17 @@ pub struct BidEntry {
     pub cost_m: f32,
 }
 
-/// The bids of one agent in assignment epoch `epoch`, sent at step `step`.
+/// One agent's answer in round `round` of assignment epoch `epoch`: its bids, none if it has
+/// nothing to bid (an answer all the same: a round closes once every robot expected to answer
+/// has, so that every agent resolves it with the same bids).
 #[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend)]
 #[repr(C)]
 pub struct Bids {
-    pub step: u64,
     pub epoch: u32,
+    pub round: u32,
     pub robot: u16,
     pub count: u16,
+    pub _pad: u32,
     pub entries: [BidEntry; MAX_BID_ENTRIES],
 }
 

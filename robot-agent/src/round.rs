@@ -1,0 +1,171 @@
+//! The rounds of the replicated assignment: which one is open, and when it closes.
+//!
+//! Every agent resolves a round with the same pure function, so every agent must resolve it
+//! with the same bids. A round therefore closes once every robot expected to answer it has
+//! answered (an answer may hold no bid), or when it has been open `timeout_steps`: in
+//! lockstep 1 step, since every agent's answer is in by the next step; in realtime long
+//! enough for an agent that lags behind the others (on an overloaded machine, several
+//! steps) to answer. Rounds are numbered within their epoch rather than named by the step
+//! they opened at, so agents that close a round at different steps still agree on it.
+
+use crate::assignment::Bid;
+
+/// Which round: its assignment epoch and its number within it (from 0). Ordered as they
+/// happen.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub struct RoundId {
+    pub epoch: u32,
+    pub round: u32,
+}
+
+/// What an agent heard in one round.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Answers {
+    pub bids: Vec<Bid>,
+    /// The robots that answered, with bids or without, ascending, each once.
+    pub from: Vec<usize>,
+}
+
+impl From<Vec<Bid>> for Answers {
+    /// Bids alone: each bidder answered.
+    fn from(bids: Vec<Bid>) -> Self {
+        let mut from: Vec<usize> = bids.iter().map(|b| b.robot).collect();
+        from.sort_unstable();
+        from.dedup();
+        Answers { bids, from }
+    }
+}
+
+impl FromIterator<Bid> for Answers {
+    fn from_iter<I: IntoIterator<Item = Bid>>(bids: I) -> Self {
+        Self::from(bids.into_iter().collect::<Vec<_>>())
+    }
+}
+
+impl Answers {
+    /// Whether every robot of `expected` (any order) answered.
+    pub fn all_of(&self, expected: &[usize]) -> bool {
+        expected.iter().all(|r| self.from.binary_search(r).is_ok())
+    }
+}
+
+/// The round state of one epoch.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Rounds {
+    /// The number the next round opened gets.
+    next: u32,
+    /// The open round: its number, and the step it opened at (its bids were sent then).
+    open: Option<(u32, u64)>,
+    /// Steps a round waits for answers at most (at least 1).
+    timeout_steps: u64,
+}
+
+impl Rounds {
+    pub fn new(timeout_steps: u64) -> Self {
+        Self {
+            next: 0,
+            open: None,
+            timeout_steps: timeout_steps.max(1),
+        }
+    }
+
+    /// A new epoch: no round open, numbers from 0 again.
+    pub fn restart(&mut self) {
+        self.next = 0;
+        self.open = None;
+    }
+
+    /// Opens the next round at `step`.
+    pub fn open(&mut self, step: u64) {
+        self.open = Some((self.next, step));
+        self.next += 1;
+    }
+
+    pub fn close(&mut self) {
+        self.open = None;
+    }
+
+    pub fn is_open(&self) -> bool {
+        self.open.is_some()
+    }
+
+    /// The open round's number.
+    pub fn open_number(&self) -> Option<u32> {
+        self.open.map(|(n, _)| n)
+    }
+
+    /// The open round's number, else the number the next will have: no answer below it
+    /// is of use any more.
+    pub fn current_number(&self) -> u32 {
+        self.open.map_or(self.next, |(n, _)| n)
+    }
+
+    /// Whether a round opened at `step`.
+    pub fn opened_at(&self, step: u64) -> bool {
+        self.open.is_some_and(|(_, s)| s == step)
+    }
+
+    /// Whether the open round closes at `step`: it has waited its longest, or (from the step
+    /// after it opened) `all_answered` says every answer is in. False with no round open.
+    pub fn due(&self, step: u64, all_answered: impl FnOnce() -> bool) -> bool {
+        match self.open {
+            None => false,
+            Some((_, opened)) if step >= opened + self.timeout_steps => true,
+            Some((_, opened)) => step > opened && all_answered(),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use shared_types::shape::ShapeKind;
+
+    #[test]
+    fn rounds_are_numbered_within_an_epoch() {
+        let mut r = Rounds::new(1);
+        assert_eq!((r.current_number(), r.open_number()), (0, None));
+        r.open(7);
+        assert!(r.opened_at(7) && !r.opened_at(8));
+        assert_eq!(r.open_number(), Some(0));
+        r.close();
+        assert_eq!(r.current_number(), 1);
+        r.open(9);
+        assert_eq!(r.open_number(), Some(1));
+        r.restart();
+        assert!(!r.is_open());
+        assert_eq!(r.current_number(), 0);
+    }
+
+    #[test]
+    fn a_round_closes_when_all_have_answered_or_at_its_timeout() {
+        let mut r = Rounds::new(40);
+        assert!(!r.due(0, || true), "no round open");
+        r.open(10);
+        assert!(!r.due(10, || true), "not at the step its own bids went out");
+        assert!(r.due(11, || true));
+        assert!(!r.due(49, || false));
+        assert!(r.due(50, || false), "40 steps after it opened");
+        // Lockstep: the next step, whoever answered.
+        let mut l = Rounds::new(0);
+        l.open(3);
+        assert!(!l.due(3, || false));
+        assert!(l.due(4, || false));
+    }
+
+    #[test]
+    fn answers_know_who_answered() {
+        let bid = |robot| Bid {
+            robot,
+            shape: ShapeKind::Line,
+            fp: 1,
+            cost_m: 0.1,
+        };
+        let a = Answers::from(vec![bid(4), bid(2), bid(4)]);
+        assert_eq!(a.from, vec![2, 4]);
+        assert!(a.all_of(&[4, 2]));
+        assert!(!a.all_of(&[2, 3]));
+        assert!(a.all_of(&[]));
+        assert!(RoundId { epoch: 1, round: 0 } > RoundId { epoch: 0, round: 9 });
+    }
+}
