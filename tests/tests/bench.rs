@@ -68,6 +68,9 @@ fn bench_writes_every_transport_and_loop_figure() {
         "{r}"
     );
     assert!(r["late_world_steps"].as_u64().unwrap() <= steps, "{r}");
+    // However late some answers came, the rounds waited for them: the formation was assigned.
+    let assigned = r["first_assignment_s"].as_f64();
+    assert!(assigned.is_some_and(|t| (0.0..2.0).contains(&t)), "{r}");
     let stdout = String::from_utf8_lossy(&o.stdout);
     assert!(
         stdout.contains("scan-service")
