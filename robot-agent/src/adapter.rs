@@ -120,15 +120,11 @@ pub fn run(args: &ChildArgs) -> Result<(), OpenError> {
         // Between rounds only an agent ahead sends bids (they wait), and looking costs a look
         // at every agent's connection.
         if agent.formation().round_open() {
-            let before = bids.len();
+            // In whatever order the services give them: the agent orders a round's bids.
             for sub in &bids_subs {
                 while let Ok(Some(b)) = sub.receive() {
                     bids.push(*b);
                 }
-            }
-            // In round order, whatever order the services gave them in.
-            if bids.len() > before {
-                bids.sort_by_key(|b| (b.epoch, b.round, b.robot));
             }
         }
         let Some(s) = scan.as_deref() else { continue };

@@ -870,7 +870,7 @@ fn hear(flags: &[Flags], epoch: u32, fl: Option<usize>) -> Heard {
 }
 
 /// The answers to round `id`: who answered, and their bids as plain values (malformed
-/// entries dropped).
+/// entries dropped), by robot whatever order the messages came in.
 fn decode_answers(msgs: &[Bids], id: RoundId) -> Answers {
     let mut out = Answers::default();
     for m in msgs
@@ -893,6 +893,7 @@ fn decode_answers(msgs: &[Bids], id: RoundId) -> Answers {
             }
         }
     }
+    out.bids.sort_by_key(|b| b.robot);
     out.from.sort_unstable();
     out.from.dedup();
     out
