@@ -11,3 +11,10 @@ pub mod world_to_observers;
 
 /// The step stamp of a message that announces a process is ready, before step 0.
 pub const READY_STEP: u64 = u64::MAX;
+
+/// Realtime: world-sim takes the first steps as in lockstep, waiting for every command (each
+/// agent notifies `world/cmd`), and starts the clock after them. In its first steps an agent
+/// touches its shared memory for the first time (with 256 agents half a second a step), which
+/// no step of dt could hold. From then on world-sim steps on the clock, and the agents do not
+/// notify it: it takes the commands in when the step ends.
+pub const REALTIME_WARMUP_STEPS: u64 = 2;

@@ -5,8 +5,8 @@
 //! - lockstep: step k+1 once every active agent has answered step k; an agent silent past the
 //!   deadline is stopped (its robot stands still and stays in the world);
 //! - realtime: step on the wall clock at dt (after [`REALTIME_WARMUP_STEPS`] steps taken as in
-//!   lockstep); a late command keeps the last one, a command older than the deadline stops
-//!   the robot.
+//!   lockstep), woken by the clock alone, not by each command; a late command keeps the last
+//!   one, a command older than the deadline stops the robot.
 
 use crate::kinematics::DriveLimits;
 use crate::lidar::{add_noise, LaserParams};
@@ -22,7 +22,7 @@ use shared_types::msg::agent_to_world::Cmd;
 use shared_types::msg::launcher_to_world::Control;
 use shared_types::msg::world_to_agent::Scan;
 use shared_types::msg::world_to_observers::{RobotTruth, Truth, SLOT_ACTIVE};
-use shared_types::msg::READY_STEP;
+use shared_types::msg::{READY_STEP, REALTIME_WARMUP_STEPS};
 use shared_types::noise::{stream, Source};
 use shared_types::process::{termination_requested, ChildArgs};
 use shared_types::scenario::{Mode, Scenario};
@@ -35,10 +35,6 @@ const STARTUP_LIMIT: Duration = Duration::from_secs(30);
 const POLL: Duration = Duration::from_millis(100);
 /// Subscribers of `world/truth` that must be there before step 0: the tracker, the launcher.
 const TRUTH_OBSERVERS: usize = 2;
-/// Realtime: the first steps are taken as in lockstep, and the clock starts after them. In
-/// its first steps an agent touches its shared memory for the first time (with 256 agents
-/// half a second a step), which no step of dt could hold.
-const REALTIME_WARMUP_STEPS: u64 = 2;
 /// Longest the world waits on a full truth buffer (the launcher behind) before dropping.
 const TRUTH_BACKPRESSURE_LIMIT: Duration = Duration::from_secs(10);
 
