@@ -257,7 +257,9 @@ impl Agent {
         status.v_mps = v;
         status.omega_radps = w;
 
-        let obstacles = objs.iter().filter(|o| !o.is_robot);
+        // Before its first camera frame a robot cannot tell the others from obstacles (in
+        // realtime the first scans can come before it): it flags none.
+        let obstacles = objs.iter().filter(|o| !o.is_robot && self.own.is_some());
         let mut flags = Flags {
             step: inp.step,
             robot: me as u16,

@@ -291,3 +291,35 @@ proptest! {
         prop_assert_eq!(robots, (0..n).collect::<Vec<_>>());
     }
 }
+
+#[test]
+fn no_obstacle_is_flagged_before_the_first_camera_frame() {
+    let s = scenario();
+    let mut ranges = [f32::INFINITY; 360];
+    ranges[180] = 0.3; // something 0.3 m ahead
+    let scan = ScanView {
+        angle_min_rad: -core::f64::consts::PI,
+        angle_increment_rad: core::f64::consts::TAU / 360.0,
+        ranges_m: &ranges,
+    };
+    let step = |a: &mut Agent, k: u64, markers: &[Option<Pose>]| {
+        let inputs = Inputs {
+            step: k,
+            t_s: k as f64 * 0.02,
+            scan,
+            markers,
+            bids: &[],
+            flags: &[],
+        };
+        a.step(&inputs).flags.bits & (FLAG_OBSTACLE_IN_SCAN | FLAG_OBSTACLE_IN_AVOID)
+    };
+    let mut a = Agent::new(AgentConfig::from_scenario(&s, 1));
+    assert_eq!(
+        step(&mut a, 0, &[]),
+        0,
+        "no frame: robots and obstacles look alike"
+    );
+    // Its own marker, and nobody where the return is: an obstacle.
+    let markers: Vec<Option<Pose>> = s.robots.iter().map(|r| Some(r.pose())).collect();
+    assert_ne!(step(&mut a, 1, &markers) & FLAG_OBSTACLE_IN_SCAN, 0);
+}
