@@ -17,7 +17,7 @@ use shared_types::msg::agent_to_world::Cmd;
 use shared_types::msg::tracker_to_agent::Markers;
 use shared_types::msg::world_to_agent::Scan;
 use shared_types::msg::{READY_STEP, REALTIME_WARMUP_STEPS};
-use shared_types::process::{termination_requested, ChildArgs};
+use shared_types::process::{termination_requested, wait_failed, ChildArgs};
 use shared_types::scenario::Mode;
 use shared_types::services::{create_agent_node, OpenError, PortResult, Run};
 use std::collections::VecDeque;
@@ -97,7 +97,7 @@ pub fn run(args: &ChildArgs) -> Result<(), OpenError> {
         } else {
             POLL
         };
-        if wake.timed_wait(|_| {}, wait).is_err() {
+        if wait_failed(wake.timed_wait(|_| {}, wait)) {
             return Ok(());
         }
         while let Ok(Some(m)) = markers_sub.receive() {

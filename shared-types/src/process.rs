@@ -3,6 +3,7 @@
 
 use crate::scenario::{self, Scenario};
 use clap::Parser;
+use iceoryx2::port::listener::ListenerWaitError;
 use std::path::PathBuf;
 
 /// The command line of a child process. The launcher writes the resolved scenario (every
@@ -32,6 +33,13 @@ impl ChildArgs {
             std::process::exit(2)
         })
     }
+}
+
+/// Whether a wait on an event that ended with `result` means the process must stop. A signal
+/// that interrupts the wait does not: a stop and continue (Ctrl-Z, then `fg`) interrupts it
+/// too, and whether it was SIGINT or SIGTERM is for [`termination_requested`] to say.
+pub fn wait_failed<T>(result: Result<T, ListenerWaitError>) -> bool {
+    matches!(result, Err(e) if e != ListenerWaitError::InterruptSignal)
 }
 
 /// True once SIGINT or SIGTERM has arrived (iceoryx2's node catches them, so the process

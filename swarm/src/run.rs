@@ -8,7 +8,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use shared_types::msg::agent_to_launcher::Status;
 use shared_types::msg::launcher_to_world::Control;
 use shared_types::msg::world_to_observers::Truth;
-use shared_types::process::termination_requested;
+use shared_types::process::{termination_requested, wait_failed};
 use shared_types::scenario::{Mode, Scenario};
 use shared_types::services::{create_node, OpenError, PortResult, Run};
 use shared_types::shape::ShapeKind;
@@ -160,7 +160,7 @@ pub fn run(s: &Scenario, opts: &RunOptions) -> Result<RunOutcome, RunError> {
             metrics.record_failure(robot, t_s, &format!("its agent exited ({how})"));
         }
         let exited = children.exited();
-        if truth_event.timed_wait(|_| {}, POLL).is_err() {
+        if wait_failed(truth_event.timed_wait(|_| {}, POLL)) {
             break "interrupted".into();
         }
         // Truth first, then status: the status of step k is sent before world-sim can publish

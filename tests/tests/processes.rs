@@ -21,6 +21,23 @@ fn start_realtime_run(id: &str, out: &std::path::Path) -> Child {
     ])
 }
 
+/// Waits (a minute at most) until the launcher and its 5 children of run `id` are up.
+fn wait_for_all_six(id: &str) {
+    let start = Instant::now();
+    while processes_with(id).len() < 6 && start.elapsed() < Duration::from_secs(60) {
+        std::thread::sleep(Duration::from_millis(50));
+    }
+}
+
+fn exited_0(o: &std::process::Output) {
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+}
+
 /// Checks that no process or iceoryx2 resource of run `id` is left; its report.
 fn nothing_left_but_the_report(id: &str, out: &std::path::Path) -> serde_json::Value {
     let left = processes_with(id);
@@ -65,12 +82,7 @@ fn interrupted_realtime_run(signal: i32, tag: &str) {
         libc::kill(child.id() as i32, signal);
     }
     let o = wait_with_watchdog(child, Duration::from_secs(30));
-    assert_eq!(
-        o.status.code(),
-        Some(0),
-        "{}",
-        String::from_utf8_lossy(&o.stderr)
-    );
+    exited_0(&o);
     let report = nothing_left_but_the_report(&id, &out);
     assert_eq!(report["mode"], "realtime");
     assert_eq!(report["ended_by"], "interrupted");
@@ -95,10 +107,7 @@ fn sigint_ends_a_realtime_run_cleanly() {
 fn a_run_after_a_sigkilled_launcher_starts_cleanly() {
     let (id, out) = unique("sigkill");
     let child = start_realtime_run(&id, &out);
-    let start = Instant::now();
-    while processes_with(&id).len() < 6 && start.elapsed() < Duration::from_secs(60) {
-        std::thread::sleep(Duration::from_millis(50));
-    }
+    wait_for_all_six(&id);
     std::thread::sleep(Duration::from_secs(1));
     unsafe {
         libc::kill(child.id() as i32, libc::SIGKILL);
@@ -130,10 +139,7 @@ fn a_run_after_a_sigkilled_launcher_starts_cleanly() {
 fn run_losing(victim: &str, tag: &str) {
     let (id, out) = unique(tag);
     let child = start_realtime_run(&id, &out);
-    let start = Instant::now();
-    while processes_with(&id).len() < 6 && start.elapsed() < Duration::from_secs(60) {
-        std::thread::sleep(Duration::from_millis(50));
-    }
+    wait_for_all_six(&id);
     std::thread::sleep(Duration::from_secs(1));
     let pid = processes_with(&id)
         .into_iter()
@@ -216,4 +222,49 @@ fn a_quiet_run_prints_nothing_on_stderr() {
     assert_eq!(o.status.code(), Some(0));
     assert_eq!(String::from_utf8_lossy(&o.stderr), "");
     nothing_left_but_the_report(&id, &out);
+}
+
+#[test]
+fn a_run_stopped_and_continued_goes_on_to_its_end() {
+    // As a debugger attaching, or `kill -STOP` and `-CONT`, would: every wait is interrupted.
+    let (id, out) = unique("stopcont");
+    let out_s = out.display().to_string();
+    let child = start_swarm(&[
+        "run",
+        "scenarios/open.toml",
+        "--set",
+        "mode=realtime",
+        "--set",
+        "duration_s=4",
+        "--out",
+        &out_s,
+        "--run-id",
+        &id,
+        "--quiet",
+    ]);
+    wait_for_all_six(&id);
+    std::thread::sleep(Duration::from_secs(1));
+    let pids: Vec<i32> = processes_with(&id).iter().map(|p| p.0 as i32).collect();
+    assert_eq!(
+        pids.len(),
+        6,
+        "the launcher, world-sim, the tracker and 3 agents"
+    );
+    for signal in [libc::SIGSTOP, libc::SIGCONT] {
+        for &p in &pids {
+            unsafe {
+                libc::kill(p, signal);
+            }
+        }
+        std::thread::sleep(Duration::from_millis(300));
+    }
+    let o = wait_with_watchdog(child, Duration::from_secs(60));
+    exited_0(&o);
+    let report = nothing_left_but_the_report(&id, &out);
+    assert_eq!(report["ended_by"], "duration", "{report}");
+    // The pause is counted: world-sim's clock went on while it was stopped.
+    assert!(
+        report["late_world_steps"].as_u64().unwrap() >= 1,
+        "{report}"
+    );
 }

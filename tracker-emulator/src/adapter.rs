@@ -6,7 +6,7 @@ use crate::camera::Camera;
 use shared_types::geometry::Pose;
 use shared_types::msg::tracker_to_agent::{Marker, Markers};
 use shared_types::msg::world_to_observers::{Truth, SLOT_EMPTY};
-use shared_types::process::{termination_requested, ChildArgs};
+use shared_types::process::{termination_requested, wait_failed, ChildArgs};
 use shared_types::scenario::Mode;
 use shared_types::services::{create_node, OpenError, PortResult, Run};
 use std::time::Duration;
@@ -38,7 +38,7 @@ pub fn run(args: &ChildArgs) -> Result<(), OpenError> {
         if termination_requested() {
             return Ok(());
         }
-        if wake.timed_wait(|_| {}, POLL).is_err() {
+        if wait_failed(wake.timed_wait(|_| {}, POLL)) {
             return Ok(());
         }
         while let Ok(Some(sample)) = truth.receive() {
