@@ -33,13 +33,14 @@ pub fn main() -> i32 {
             loop_duration_s,
             realtime_agents,
             realtime_duration_s,
+            realtime_dt_s,
             run_id,
         } => bench_command(
             agents,
             out,
             rounds,
             loop_duration_s,
-            (realtime_agents, realtime_duration_s),
+            (realtime_agents, realtime_duration_s, realtime_dt_s),
             run_id,
         ),
         Command::BenchEcho {
@@ -62,7 +63,7 @@ fn bench_command(
     out: Option<PathBuf>,
     rounds: usize,
     loop_duration_s: f64,
-    (realtime_agents, realtime_duration_s): (Vec<usize>, f64),
+    (realtime_agents, realtime_duration_s, realtime_dt_s): (Vec<usize>, f64, f64),
     run_id: Option<String>,
 ) -> i32 {
     let bad = |ns: &[usize]| ns.iter().any(|&n| n == 0 || n > shared_types::MAX_ROBOTS);
@@ -81,6 +82,11 @@ fn bench_command(
     if !(realtime_duration_s.is_finite() && (1.0..=600.0).contains(&realtime_duration_s)) {
         return user_error(&format!(
             "--realtime-duration-s {realtime_duration_s} is not allowed: must be 1 to 600"
+        ));
+    }
+    if !(realtime_dt_s.is_finite() && (0.005..=0.5).contains(&realtime_dt_s)) {
+        return user_error(&format!(
+            "--realtime-dt-s {realtime_dt_s} is not allowed: must be 0.005 to 0.5"
         ));
     }
     if rounds < 100 {
@@ -102,6 +108,7 @@ fn bench_command(
         run_prefix: run_id.unwrap_or_else(new_run_id),
         realtime_agents,
         realtime_duration_s,
+        realtime_dt_s,
     };
     let say = |m: &str| eprintln!("bench: {m}");
     match crate::bench::bench(&plan, &say) {

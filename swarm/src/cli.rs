@@ -43,6 +43,9 @@ pub enum Command {
         /// Simulated (and wall) seconds of each realtime run.
         #[arg(long, default_value_t = 30.0)]
         realtime_duration_s: f64,
+        /// Control period of the realtime runs, s (0.02: 50 Hz, as the tracker's frames).
+        #[arg(long, default_value_t = 0.02)]
+        realtime_dt_s: f64,
         /// Prefix of every run id of the bench (default: made from the pid and time).
         #[arg(long, hide = true)]
         run_id: Option<String>,

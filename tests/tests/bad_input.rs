@@ -122,6 +122,17 @@ fn bad_command_line_values() {
         Duration::from_secs(60),
     );
     assert_eq!(o.status.code(), Some(2));
+    // Checked before anything is measured.
+    let o = swarm(
+        &["bench", "--realtime-agents", "3", "--realtime-dt-s", "0"],
+        Duration::from_secs(60),
+    );
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("--realtime-dt-s 0") && err.contains("0.005 to 0.5"),
+        "{err}"
+    );
     let o = swarm(&["check", "no/such/file.toml"], Duration::from_secs(60));
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("no/such/file.toml"));

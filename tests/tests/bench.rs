@@ -21,6 +21,8 @@ fn bench_writes_every_transport_and_loop_figure() {
             "3",
             "--realtime-duration-s",
             "2",
+            "--realtime-dt-s",
+            "0.04",
             "--out",
             &out_s,
             "--run-id",
@@ -60,9 +62,9 @@ fn bench_writes_every_transport_and_loop_figure() {
     // The realtime run: world-sim's counts, at most one missed command a robot a step.
     let r = &doc["realtime"].as_array().unwrap()[0];
     assert_eq!(r["agents"], 3);
-    assert_eq!(r["dt_s"], 0.02);
+    assert_eq!(r["dt_s"], 0.04);
     let steps = r["steps"].as_u64().unwrap();
-    assert!(steps >= 90, "2 s of 0.02 s steps: {r}");
+    assert!((45..=51).contains(&steps), "2 s of 0.04 s steps: {r}");
     assert!(
         r["missed_step_deadlines"].as_u64().unwrap() <= 3 * steps,
         "{r}"

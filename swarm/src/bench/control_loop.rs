@@ -25,8 +25,9 @@ pub struct LoopResult {
 }
 
 /// An open-field scenario of `n` robots standing at the FPs of an equilateral lattice behind
-/// the leader, driving straight for `duration_s`, in `mode` ("lockstep" or "realtime").
-pub fn open_field(n: usize, duration_s: f64, mode: &str) -> String {
+/// the leader, driving straight for `duration_s` at a control period of `dt_s`, in `mode`
+/// ("lockstep" or "realtime").
+pub fn open_field(n: usize, (duration_s, dt_s): (f64, f64), mode: &str) -> String {
     let shape = Shape::new(ShapeKind::Equilateral, n, 0.36);
     let robots: String = shape
         .ideal_m
@@ -34,7 +35,7 @@ pub fn open_field(n: usize, duration_s: f64, mode: &str) -> String {
         .map(|p| format!("[[robots]]\npose = [{:.3}, {:.3}, 0.0]\n", p.x, p.y))
         .collect();
     format!(
-        "name = \"bench-open-{n}\"\nseed = 1\nmode = \"{mode}\"\ndt_s = 0.02\nduration_s = {duration_s}\n\
+        "name = \"bench-open-{n}\"\nseed = 1\nmode = \"{mode}\"\ndt_s = {dt_s}\nduration_s = {duration_s}\n\
          [formation]\nshape = \"equilateral\"\nshapes = [\"equilateral\"]\nspeed_mps = 0.07\ndestination = [30.0, 0.0]\n\
          [leader]\nwaypoints = [[0.0, 0.0], [30.0, 0.0]]\n{robots}"
     )
@@ -43,10 +44,11 @@ pub fn open_field(n: usize, duration_s: f64, mode: &str) -> String {
 /// [`open_field`], parsed and checked.
 fn open_field_scenario(
     n: usize,
-    duration_s: f64,
+    duration_and_dt_s: (f64, f64),
     mode: &str,
 ) -> Result<scenario::Scenario, String> {
-    let s = scenario::parse(&open_field(n, duration_s, mode), &[]).map_err(|e| e.to_string())?;
+    let s =
+        scenario::parse(&open_field(n, duration_and_dt_s, mode), &[]).map_err(|e| e.to_string())?;
     scenario::validate(&s).map_err(|e| e.to_string())?;
     Ok(s)
 }
@@ -59,7 +61,7 @@ pub fn measure(
     n: usize,
     duration_s: f64,
 ) -> Result<LoopResult, String> {
-    let s = open_field_scenario(n, duration_s, "lockstep")?;
+    let s = open_field_scenario(n, (duration_s, 0.02), "lockstep")?;
     let dir = out.join(format!("loop-{n}"));
     let times = dir.join("step_times.txt");
     let opts = RunOptions {
@@ -118,15 +120,16 @@ pub struct RealtimeResult {
     pub first_assignment_s: Option<f64>,
 }
 
-/// Runs the open field with `n` agents in realtime for `duration_s` simulated seconds.
+/// Runs the open field with `n` agents in realtime for `duration_s` simulated seconds at a
+/// control period of `dt_s`.
 pub fn realtime(
     bin_dir: &Path,
     out: &Path,
     run_id: &str,
     n: usize,
-    duration_s: f64,
+    (duration_s, dt_s): (f64, f64),
 ) -> Result<RealtimeResult, String> {
-    let s = open_field_scenario(n, duration_s, "realtime")?;
+    let s = open_field_scenario(n, (duration_s, dt_s), "realtime")?;
     let opts = RunOptions {
         out_dir: out.join(format!("realtime-{n}")),
         progress: false,

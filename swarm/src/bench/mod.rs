@@ -47,6 +47,8 @@ pub struct BenchPlan {
     pub realtime_agents: Vec<usize>,
     /// Simulated seconds of each realtime run.
     pub realtime_duration_s: f64,
+    /// Control period of the realtime runs, s.
+    pub realtime_dt_s: f64,
 }
 
 /// Runs every measurement, writes bench.json, returns it.
@@ -95,7 +97,7 @@ pub fn bench(plan: &BenchPlan, say: &dyn Fn(&str)) -> Result<Value, String> {
             &plan.out_dir,
             &id,
             n,
-            plan.realtime_duration_s,
+            (plan.realtime_duration_s, plan.realtime_dt_s),
         )?;
         realtime.push(json!({
             "agents": r.agents,
