@@ -846,10 +846,13 @@ fn path_clear(scan: &ScanView, b: f64, radius_m: f64) -> bool {
 /// What the newest flags of every robot say: obstacles, rebuild requests of this epoch, and
 /// whether the FL `fl` holds the formation.
 fn hear(flags: &[Flags], epoch: u32, fl: Option<usize>) -> Heard {
-    // Each robot's newest (sorted, not searched: there may be hundreds of robots).
+    // Each robot's newest (sorted, not searched: there may be hundreds of robots); the
+    // adapter's inbox gives one a robot in robot order already.
     let mut newest: Vec<&Flags> = flags.iter().collect();
-    newest.sort_by_key(|f| (f.robot, core::cmp::Reverse(f.step)));
-    newest.dedup_by_key(|f| f.robot);
+    if !flags.windows(2).all(|w| w[0].robot < w[1].robot) {
+        newest.sort_by_key(|f| (f.robot, core::cmp::Reverse(f.step)));
+        newest.dedup_by_key(|f| f.robot);
+    }
     Heard {
         obstacle_in_scan: newest.iter().any(|f| f.bits & FLAG_OBSTACLE_IN_SCAN != 0),
         obstacle_in_avoid: newest.iter().any(|f| f.bits & FLAG_OBSTACLE_IN_AVOID != 0),

@@ -70,7 +70,13 @@ pub fn sightings(
         if j == me || !(m.x.is_finite() && m.y.is_finite()) {
             continue;
         }
-        let rel_m = own.to_body(m.p() - own.p());
+        let d = m.p() - own.p();
+        // Far beyond R_scan (most robots of a large swarm): no need to turn it into the body
+        // frame. The margin keeps the exact test below the one that decides.
+        if d.length_squared() > (r_scan_m + 0.01) * (r_scan_m + 0.01) {
+            continue;
+        }
+        let rel_m = own.to_body(d);
         let range = rel_m.length();
         // NaN ranges fail this too.
         if range.is_nan() || range > r_scan_m {
