@@ -131,11 +131,15 @@ pub fn run(args: &ChildArgs) -> Result<(), OpenError> {
         let k = s.step;
         // The flags of step k - 1 are on the services of its turn: look there only (a look
         // goes through every publisher of a service). In lockstep all of them are in before
-        // step k begins; in realtime one sent late is taken at that service's next turn.
-        let turn = k.saturating_sub(1) % turns;
-        for sub in &flags_subs[run.flag_services_of_turn(turn as usize)] {
-            while let Ok(Some(f)) = sub.receive() {
-                inbox.take(*f, k);
+        // step k begins; in realtime one sent late is taken at that service's next turn. An
+        // agent that skipped steps (realtime, the machine behind) looks at the turns of the
+        // steps it skipped too: one that kept skipping the same turns would hear nothing from
+        // their robots and take them for failed.
+        for t in flag_steps_due(last_step, k, turns) {
+            for sub in &flags_subs[run.flag_services_of_turn((t % turns) as usize)] {
+                while let Ok(Some(f)) = sub.receive() {
+                    inbox.take(*f, k);
+                }
             }
         }
         // The tracker's delivery this step uses: exactly step k-1 in lockstep, else the newest.
@@ -195,6 +199,16 @@ pub fn run(args: &ChildArgs) -> Result<(), OpenError> {
     }
 }
 
+/// The steps whose turns' flags step `k` looks at, when the last step taken was `last`: those
+/// since it (k - 1 alone when none was skipped, and at the first step), at most one a turn.
+fn flag_steps_due(last: Option<u64>, k: u64, turns: u64) -> std::ops::Range<u64> {
+    let from = match last {
+        Some(l) if l < k => l.max(k.saturating_sub(turns)),
+        _ => k.saturating_sub(1),
+    };
+    from..k.max(1)
+}
+
 /// One tracker delivery as the agent keeps it: its step and the poses it gave.
 #[derive(Default)]
 struct Frame {
@@ -212,5 +226,27 @@ impl Frame {
                 .iter()
                 .map(|m| marker_pose(m.x_m, m.y_m, m.yaw_rad, m.valid != 0)),
         );
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::flag_steps_due;
+
+    #[test]
+    fn flags_are_looked_for_at_the_turns_of_every_step_since_the_last() {
+        // Every step taken: step k - 1's turn alone, as in lockstep.
+        assert_eq!(flag_steps_due(Some(9), 10, 8), 9..10);
+        assert_eq!(flag_steps_due(None, 0, 8), 0..1);
+        assert_eq!(
+            flag_steps_due(None, 500, 8),
+            499..500,
+            "a robot added mid-run"
+        );
+        // Steps 10 to 13 skipped: their turns too.
+        assert_eq!(flag_steps_due(Some(10), 14, 8), 10..14);
+        // More skipped than there are turns: every turn once.
+        assert_eq!(flag_steps_due(Some(10), 30, 8), 22..30);
+        assert_eq!(flag_steps_due(Some(10), 30, 1), 29..30);
     }
 }
