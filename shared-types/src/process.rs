@@ -42,6 +42,17 @@ pub fn wait_failed<T>(result: Result<T, ListenerWaitError>) -> bool {
     matches!(result, Err(e) if e != ListenerWaitError::InterruptSignal)
 }
 
+/// Catches SIGINT and SIGTERM from now on (see [`termination_requested`]), and lets Ctrl-Z
+/// (SIGTSTP) stop the process as usual: iceoryx2's handler catches that one too, and a run
+/// could not be suspended. Called first thing by every process.
+pub fn catch_signals() {
+    let _ = termination_requested();
+    // SAFETY: sets a signal's disposition back to its default; no handler of ours runs.
+    unsafe {
+        libc::signal(libc::SIGTSTP, libc::SIG_DFL);
+    }
+}
+
 /// True once SIGINT or SIGTERM has arrived (iceoryx2's node catches them, so the process
 /// ends by returning from its loop rather than dying with its resources held).
 pub fn termination_requested() -> bool {

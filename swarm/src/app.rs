@@ -14,6 +14,7 @@ use std::path::PathBuf;
 
 /// Runs the command line; returns the exit status.
 pub fn main() -> i32 {
+    shared_types::process::catch_signals();
     let cli = Cli::parse();
     match cli.command {
         Command::Check { scenario, set } => match scenario::load(&scenario, &set) {

@@ -1,6 +1,7 @@
 //! A realtime run is separate processes; SIGTERM or SIGINT to the launcher ends every child,
 //! leaves no iceoryx2 resource, and still writes the report.
 
+use std::os::unix::process::CommandExt;
 use std::process::Child;
 use std::time::{Duration, Instant};
 use swarm_tests::{leftovers, processes_with, start_swarm, unique, wait_with_watchdog};
@@ -225,38 +226,52 @@ fn a_quiet_run_prints_nothing_on_stderr() {
 }
 
 #[test]
-fn a_run_stopped_and_continued_goes_on_to_its_end() {
-    // As a debugger attaching, or `kill -STOP` and `-CONT`, would: every wait is interrupted.
-    let (id, out) = unique("stopcont");
+fn a_run_suspended_and_resumed_goes_on_to_its_end() {
+    // Ctrl-Z and `fg` from a shell: SIGTSTP to the run's process group stops every process,
+    // SIGCONT resumes them and interrupts every wait.
+    let (id, out) = unique("suspend");
     let out_s = out.display().to_string();
-    let child = start_swarm(&[
-        "run",
-        "scenarios/open.toml",
-        "--set",
-        "mode=realtime",
-        "--set",
-        "duration_s=4",
-        "--out",
-        &out_s,
-        "--run-id",
-        &id,
-        "--quiet",
-    ]);
+    let child = std::process::Command::new(swarm_tests::bin_dir().join("swarm"))
+        .args([
+            "run",
+            "scenarios/open.toml",
+            "--set",
+            "mode=realtime",
+            "--set",
+            "duration_s=4",
+            "--out",
+            &out_s,
+            "--run-id",
+            &id,
+            "--quiet",
+        ])
+        .current_dir(swarm_tests::root())
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .process_group(0)
+        .spawn()
+        .expect("swarm starts");
     wait_for_all_six(&id);
     std::thread::sleep(Duration::from_secs(1));
-    let pids: Vec<i32> = processes_with(&id).iter().map(|p| p.0 as i32).collect();
-    assert_eq!(
-        pids.len(),
-        6,
-        "the launcher, world-sim, the tracker and 3 agents"
-    );
-    for signal in [libc::SIGSTOP, libc::SIGCONT] {
-        for &p in &pids {
-            unsafe {
-                libc::kill(p, signal);
-            }
-        }
-        std::thread::sleep(Duration::from_millis(300));
+    let group = child.id() as i32;
+    unsafe {
+        libc::kill(-group, libc::SIGTSTP);
+    }
+    let start = Instant::now();
+    let states =
+        || -> Vec<Option<char>> { processes_with(&id).iter().map(|p| state_of(p.0)).collect() };
+    // All six (a run that ended has none, and all of none are stopped).
+    let stopped = || {
+        let s = states();
+        s.len() == 6 && s.iter().all(|&c| c == Some('T'))
+    };
+    while !stopped() && start.elapsed() < Duration::from_secs(10) {
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    assert!(stopped(), "not every process stopped: {:?}", states());
+    std::thread::sleep(Duration::from_millis(300));
+    unsafe {
+        libc::kill(-group, libc::SIGCONT);
     }
     let o = wait_with_watchdog(child, Duration::from_secs(60));
     exited_0(&o);
@@ -267,4 +282,11 @@ fn a_run_stopped_and_continued_goes_on_to_its_end() {
         report["late_world_steps"].as_u64().unwrap() >= 1,
         "{report}"
     );
+}
+
+/// The state letter of process `pid` (`T`: stopped), from /proc.
+fn state_of(pid: u32) -> Option<char> {
+    let stat = std::fs::read_to_string(format!("/proc/{pid}/stat")).ok()?;
+    // "pid (comm) S ...": the state follows the command's closing parenthesis.
+    stat.rsplit_once(") ")?.1.chars().next()
 }
