@@ -16,7 +16,7 @@ use shared_types::msg::agent_to_agent::Bids;
 use shared_types::msg::agent_to_world::Cmd;
 use shared_types::msg::tracker_to_agent::Markers;
 use shared_types::msg::world_to_agent::Scan;
-use shared_types::msg::{READY_STEP, REALTIME_WARMUP_STEPS};
+use shared_types::msg::{world_waits_for_commands, READY_STEP};
 use shared_types::process::{termination_requested, wait_failed, ChildArgs};
 use shared_types::scenario::Mode;
 use shared_types::services::{create_agent_node, OpenError, PortResult, Run};
@@ -191,7 +191,7 @@ pub fn run(args: &ChildArgs) -> Result<(), OpenError> {
         let _ = cmd_pub.send_copy(cmd);
         // In realtime world-sim takes the commands in when its step ends (after the warm-up):
         // a notification would only wake it for nothing.
-        if lockstep || k < REALTIME_WARMUP_STEPS {
+        if world_waits_for_commands(lockstep, k) {
             let _ = cmd_event.notify();
         }
         last_step = Some(k);

@@ -692,14 +692,7 @@ mod rebuild_tests {
             }),
             ..Heard::default()
         };
-        let changes = f.step(
-            100,
-            2.0,
-            0.02,
-            heard,
-            &|_| Answers::default(),
-            &Params::default(),
-        );
+        let changes = hearing(&mut f, 100, heard);
         assert_eq!(
             changes,
             vec![Change::Rebuilt {
@@ -729,16 +722,13 @@ mod rebuild_tests {
             rebuild: heard.rebuild.map(|r| Request { epoch: 1, ..r }),
             ..heard
         };
-        assert!(f
-            .step(
-                102,
-                2.04,
-                0.02,
-                late,
-                &|_| Answers::default(),
-                &Params::default()
-            )
-            .is_empty());
+        assert!(hearing(&mut f, 102, late).is_empty());
+    }
+
+    /// Step `k` of 0.02 s hearing `heard` and no answers.
+    fn hearing(f: &mut Formation, k: u64, heard: Heard) -> Vec<Change> {
+        let none = |_| Answers::default();
+        f.step(k, k as f64 * 0.02, 0.02, heard, &none, &Params::default())
     }
 
     /// A formation of 4 in a line, robot r at FP r, set off.
@@ -770,24 +760,9 @@ mod rebuild_tests {
         // Robots 1 and 2 fail together: the rebuild for robot 1 opens FPs 1-2 of a line of 3;
         // robot 2, silent and without a FP, is then dropped from FP 1 on: a line of 2.
         let mut f = line_of_four();
-        let p = Params::default();
-        f.step(
-            100,
-            2.0,
-            0.02,
-            request(1, 1, false, 0),
-            &|_| Answers::default(),
-            &p,
-        );
+        hearing(&mut f, 100, request(1, 1, false, 0));
         assert_eq!(f.current.shape.len(), 3);
-        let c = f.step(
-            101,
-            2.02,
-            0.02,
-            request(1, 2, false, 1),
-            &|_| Answers::default(),
-            &p,
-        );
+        let c = hearing(&mut f, 101, request(1, 2, false, 1));
         assert_eq!(c.len(), 1);
         assert_eq!(f.members, vec![0, 3]);
         assert_eq!(f.current.shape.len(), 2);
@@ -798,15 +773,7 @@ mod rebuild_tests {
     #[test]
     fn a_newcomer_joins_from_its_neighbours_fp_never_the_fls() {
         let mut f = line_of_four();
-        let p = Params::default();
-        let c = f.step(
-            100,
-            2.0,
-            0.02,
-            request(2, 7, true, 0),
-            &|_| Answers::default(),
-            &p,
-        );
+        let c = hearing(&mut f, 100, request(2, 7, true, 0));
         assert_eq!(
             c,
             vec![Change::Rebuilt {
@@ -820,39 +787,14 @@ mod rebuild_tests {
         assert_eq!(f.current.robot_of_fp[..3], [Some(0), Some(1), None]);
         // Next to the FL: the rebuild starts at FP 1, the FL keeps FP 0.
         let mut f = line_of_four();
-        f.step(
-            100,
-            2.0,
-            0.02,
-            request(0, 7, true, 0),
-            &|_| Answers::default(),
-            &p,
-        );
+        hearing(&mut f, 100, request(0, 7, true, 0));
         assert_eq!(f.current.leader(), Some(0));
         assert_eq!(f.current.robot_of_fp[1], None);
         // A member asking to join, or a join before the formation set off: nothing.
         let mut f = line_of_four();
-        assert!(f
-            .step(
-                100,
-                2.0,
-                0.02,
-                request(2, 3, true, 0),
-                &|_| Answers::default(),
-                &p
-            )
-            .is_empty());
+        assert!(hearing(&mut f, 100, request(2, 3, true, 0)).is_empty());
         let mut f = line_of_four();
         f.set_off = false;
-        assert!(f
-            .step(
-                100,
-                2.0,
-                0.02,
-                request(2, 7, true, 0),
-                &|_| Answers::default(),
-                &p
-            )
-            .is_empty());
+        assert!(hearing(&mut f, 100, request(2, 7, true, 0)).is_empty());
     }
 }

@@ -18,3 +18,9 @@ pub const READY_STEP: u64 = u64::MAX;
 /// no step of dt could hold. From then on world-sim steps on the clock, and the agents do not
 /// notify it: it takes the commands in when the step ends.
 pub const REALTIME_WARMUP_STEPS: u64 = 2;
+
+/// Whether world-sim waits for every command of `step` (and each agent notifies it): in
+/// lockstep always, in realtime during the warm-up.
+pub fn world_waits_for_commands(lockstep: bool, step: u64) -> bool {
+    lockstep || step < REALTIME_WARMUP_STEPS
+}

@@ -41,7 +41,11 @@ pub fn main() -> i32 {
             out,
             rounds,
             loop_duration_s,
-            (realtime_agents, realtime_duration_s, realtime_dt_s),
+            crate::bench::RealtimePlan {
+                agents: realtime_agents,
+                duration_s: realtime_duration_s,
+                dt_s: realtime_dt_s,
+            },
             run_id,
         ),
         Command::BenchEcho {
@@ -64,7 +68,7 @@ fn bench_command(
     out: Option<PathBuf>,
     rounds: usize,
     loop_duration_s: f64,
-    (realtime_agents, realtime_duration_s, realtime_dt_s): (Vec<usize>, f64, f64),
+    realtime: crate::bench::RealtimePlan,
     run_id: Option<String>,
 ) -> i32 {
     let bad = |ns: &[usize]| ns.iter().any(|&n| n == 0 || n > shared_types::MAX_ROBOTS);
@@ -74,20 +78,23 @@ fn bench_command(
             shared_types::MAX_ROBOTS
         ));
     }
-    if bad(&realtime_agents) {
+    if bad(&realtime.agents) {
         return user_error(&format!(
-            "--realtime-agents {realtime_agents:?} is not allowed: each from 1 to {}",
+            "--realtime-agents {:?} is not allowed: each from 1 to {}",
+            realtime.agents,
             shared_types::MAX_ROBOTS
         ));
     }
-    if !(realtime_duration_s.is_finite() && (1.0..=600.0).contains(&realtime_duration_s)) {
+    let d = realtime.duration_s;
+    if !(d.is_finite() && (1.0..=600.0).contains(&d)) {
         return user_error(&format!(
-            "--realtime-duration-s {realtime_duration_s} is not allowed: must be 1 to 600"
+            "--realtime-duration-s {d} is not allowed: must be 1 to 600"
         ));
     }
-    if !(realtime_dt_s.is_finite() && (0.005..=0.5).contains(&realtime_dt_s)) {
+    let dt = realtime.dt_s;
+    if !(dt.is_finite() && (0.005..=0.5).contains(&dt)) {
         return user_error(&format!(
-            "--realtime-dt-s {realtime_dt_s} is not allowed: must be 0.005 to 0.5"
+            "--realtime-dt-s {dt} is not allowed: must be 0.005 to 0.5"
         ));
     }
     if rounds < 100 {
@@ -107,9 +114,7 @@ fn bench_command(
         rounds,
         loop_duration_s,
         run_prefix: run_id.unwrap_or_else(new_run_id),
-        realtime_agents,
-        realtime_duration_s,
-        realtime_dt_s,
+        realtime,
     };
     let say = |m: &str| eprintln!("bench: {m}");
     match crate::bench::bench(&plan, &say) {
@@ -193,8 +198,6 @@ fn sweep_command(args: SweepArgs) -> i32 {
         Ok(p) => p,
         Err(e) => return user_error(&e),
     };
-    // Catch SIGINT/SIGTERM from here on: Ctrl-C stops the trials and keeps what finished.
-    let _ = shared_types::process::termination_requested();
     match sweep(&plan) {
         Ok(out) => {
             let rows = table(&plan.values, &plan.shapes, &out.outcomes);

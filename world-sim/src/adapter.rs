@@ -4,9 +4,10 @@
 //! robot's scan and wake its agent; then collect the agents' commands for step k and advance.
 //! - lockstep: step k+1 once every active agent has answered step k; an agent silent past the
 //!   deadline is stopped (its robot stands still and stays in the world);
-//! - realtime: step on the wall clock at dt (after [`REALTIME_WARMUP_STEPS`] steps taken as in
-//!   lockstep), woken by the clock alone, not by each command; a late command keeps the last
-//!   one, a command older than the deadline stops the robot.
+//! - realtime: step on the wall clock at dt (after the warm-up steps taken as in lockstep,
+//!   [`shared_types::msg::REALTIME_WARMUP_STEPS`]), woken by the clock alone, not by each
+//!   command; a late command keeps the last one, a command older than the deadline stops the
+//!   robot.
 
 use crate::kinematics::DriveLimits;
 use crate::lidar::{add_noise, LaserParams};
@@ -22,7 +23,7 @@ use shared_types::msg::agent_to_world::Cmd;
 use shared_types::msg::launcher_to_world::Control;
 use shared_types::msg::world_to_agent::Scan;
 use shared_types::msg::world_to_observers::{RobotTruth, Truth, SLOT_ACTIVE};
-use shared_types::msg::{READY_STEP, REALTIME_WARMUP_STEPS};
+use shared_types::msg::{world_waits_for_commands, READY_STEP};
 use shared_types::noise::{stream, Source};
 use shared_types::process::{termination_requested, ChildArgs};
 use shared_types::scenario::{Mode, Scenario};
@@ -274,8 +275,9 @@ pub fn run(args: &ChildArgs) -> Result<(), WorldError> {
         on_time.iter_mut().for_each(|a| *a = false);
         let step_start = Instant::now();
         let wake_at = clock0 + dt.mul_f64((k + 1) as f64);
-        let warming = !lockstep && k < REALTIME_WARMUP_STEPS;
-        if !lockstep && !warming && step_start > wake_at {
+        let waiting = world_waits_for_commands(lockstep, k);
+        let warming = waiting && !lockstep;
+        if !waiting && step_start > wake_at {
             missed.late_steps += 1;
         }
         loop {
@@ -293,7 +295,7 @@ pub fn run(args: &ChildArgs) -> Result<(), WorldError> {
                 }
             }
             let active = |i: &usize| world.robots[*i].slot == SLOT_ACTIVE;
-            if lockstep || warming {
+            if waiting {
                 if (0..n).filter(active).all(|i| answered[i]) {
                     step_ns.push(sensed.elapsed());
                     break;

@@ -27,7 +27,7 @@ pub struct LoopResult {
 /// An open-field scenario of `n` robots standing at the FPs of an equilateral lattice behind
 /// the leader, driving straight for `duration_s` at a control period of `dt_s`, in `mode`
 /// ("lockstep" or "realtime").
-pub fn open_field(n: usize, (duration_s, dt_s): (f64, f64), mode: &str) -> String {
+pub fn open_field(n: usize, duration_s: f64, dt_s: f64, mode: &str) -> String {
     let shape = Shape::new(ShapeKind::Equilateral, n, 0.36);
     let robots: String = shape
         .ideal_m
@@ -44,11 +44,12 @@ pub fn open_field(n: usize, (duration_s, dt_s): (f64, f64), mode: &str) -> Strin
 /// [`open_field`], parsed and checked.
 fn open_field_scenario(
     n: usize,
-    duration_and_dt_s: (f64, f64),
+    duration_s: f64,
+    dt_s: f64,
     mode: &str,
 ) -> Result<scenario::Scenario, String> {
     let s =
-        scenario::parse(&open_field(n, duration_and_dt_s, mode), &[]).map_err(|e| e.to_string())?;
+        scenario::parse(&open_field(n, duration_s, dt_s, mode), &[]).map_err(|e| e.to_string())?;
     scenario::validate(&s).map_err(|e| e.to_string())?;
     Ok(s)
 }
@@ -61,7 +62,7 @@ pub fn measure(
     n: usize,
     duration_s: f64,
 ) -> Result<LoopResult, String> {
-    let s = open_field_scenario(n, (duration_s, 0.02), "lockstep")?;
+    let s = open_field_scenario(n, duration_s, 0.02, "lockstep")?;
     let dir = out.join(format!("loop-{n}"));
     let times = dir.join("step_times.txt");
     let opts = RunOptions {
@@ -120,16 +121,16 @@ pub struct RealtimeResult {
     pub first_assignment_s: Option<f64>,
 }
 
-/// Runs the open field with `n` agents in realtime for `duration_s` simulated seconds at a
-/// control period of `dt_s`.
+/// Runs the open field with `n` agents in realtime for the duration and at the control period
+/// `plan` gives.
 pub fn realtime(
     bin_dir: &Path,
     out: &Path,
     run_id: &str,
     n: usize,
-    (duration_s, dt_s): (f64, f64),
+    plan: &super::RealtimePlan,
 ) -> Result<RealtimeResult, String> {
-    let s = open_field_scenario(n, (duration_s, dt_s), "realtime")?;
+    let s = open_field_scenario(n, plan.duration_s, plan.dt_s, "realtime")?;
     let opts = RunOptions {
         out_dir: out.join(format!("realtime-{n}")),
         progress: false,

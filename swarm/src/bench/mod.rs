@@ -43,12 +43,17 @@ pub struct BenchPlan {
     pub loop_duration_s: f64,
     /// Every run id of the bench starts with this.
     pub run_prefix: String,
-    /// Agent counts of the realtime runs (none by default).
-    pub realtime_agents: Vec<usize>,
-    /// Simulated seconds of each realtime run.
-    pub realtime_duration_s: f64,
-    /// Control period of the realtime runs, s.
-    pub realtime_dt_s: f64,
+    pub realtime: RealtimePlan,
+}
+
+/// The realtime runs of the open field.
+pub struct RealtimePlan {
+    /// Agent counts (none by default).
+    pub agents: Vec<usize>,
+    /// Simulated (and wall) seconds of each run.
+    pub duration_s: f64,
+    /// Control period, s.
+    pub dt_s: f64,
 }
 
 /// Runs every measurement, writes bench.json, returns it.
@@ -89,16 +94,10 @@ pub fn bench(plan: &BenchPlan, say: &dyn Fn(&str)) -> Result<Value, String> {
         }));
     }
     let mut realtime = vec![];
-    for &n in &plan.realtime_agents {
+    for &n in &plan.realtime.agents {
         say(&format!("realtime run with {n} agents"));
         let id = format!("{}-realtime-{n}", plan.run_prefix);
-        let r = control_loop::realtime(
-            &plan.bin_dir,
-            &plan.out_dir,
-            &id,
-            n,
-            (plan.realtime_duration_s, plan.realtime_dt_s),
-        )?;
+        let r = control_loop::realtime(&plan.bin_dir, &plan.out_dir, &id, n, &plan.realtime)?;
         realtime.push(json!({
             "agents": r.agents,
             "dt_s": r.dt_s,
