@@ -90,6 +90,9 @@ pub fn new_run_id() -> String {
 
 /// How long world-sim may take to publish its first step, s.
 const STARTUP_LIMIT: Duration = Duration::from_secs(30);
+/// How long the launcher's last clean-up waits for one of its dead nodes that another process
+/// is cleaning up.
+pub const CLEANUP_WAIT: Duration = Duration::from_secs(2);
 /// How long the launcher waits on the truth event before checking on the processes.
 const POLL: Duration = Duration::from_millis(100);
 
@@ -268,7 +271,9 @@ pub fn run(s: &Scenario, opts: &RunOptions) -> Result<RunOutcome, RunError> {
     drop(statuses);
     drop(truth);
     drop(truth_event);
-    node.try_cleanup_dead_nodes();
+    // Waiting for a dead node another launcher is cleaning up at the same moment (runs in
+    // parallel: a sweep, the tests), so that nothing of this run is left when it returns.
+    node.blocking_cleanup_dead_nodes(CLEANUP_WAIT);
 
     let facts = RunFacts {
         scenario: s,

@@ -199,7 +199,7 @@ pub fn sweep(plan: &Plan) -> Result<SweepOutcome, RunError> {
 /// only it held): each trial cleans up after itself, this is for those that could not.
 fn clean_up_after_trials(run_prefix: &str) {
     if let Ok(node) = shared_types::services::create_node(run_prefix, "sweep") {
-        node.try_cleanup_dead_nodes();
+        node.blocking_cleanup_dead_nodes(crate::run::CLEANUP_WAIT);
     }
 }
 
