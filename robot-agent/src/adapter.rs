@@ -11,6 +11,7 @@ use crate::agent::{Agent, Inputs};
 use crate::config::AgentConfig;
 use crate::inbox::FlagInbox;
 use crate::perception::{marker_pose, ScanView};
+use iceoryx2::port::update_connections::UpdateConnections;
 use shared_types::geometry::Pose;
 use shared_types::msg::agent_to_agent::Bids;
 use shared_types::msg::agent_to_world::Cmd;
@@ -129,6 +130,25 @@ pub fn run(args: &ChildArgs) -> Result<(), OpenError> {
         }
         let Some(s) = scan.as_deref() else { continue };
         let k = s.step;
+        if last_step.is_none() {
+            // Every other process's ports exist by the first scan (world-sim starts once all
+            // agents are listening): connect to them all now, in a step world-sim waits for,
+            // and not in the first step each port is used in. With 256 agents that is some 1,500
+            // shared-memory segments an agent maps, which in realtime made the first second's
+            // steps miss their deadlines.
+            let _ = scan_sub.update_connections();
+            let _ = markers_sub.update_connections();
+            for sub in bids_subs.iter() {
+                let _ = sub.update_connections();
+            }
+            for sub in flags_subs.iter() {
+                let _ = sub.update_connections();
+            }
+            let _ = cmd_pub.update_connections();
+            let _ = bids_pub.update_connections();
+            let _ = flags_pub.update_connections();
+            let _ = status_pub.update_connections();
+        }
         // The flags of step k - 1 are on the services of its turn: look there only (a look
         // goes through every publisher of a service). In lockstep all of them are in before
         // step k begins; in realtime one sent late is taken at that service's next turn. An

@@ -129,14 +129,23 @@ fn choose_lls(kind: ShapeKind, ideal: &[DVec2], j: usize) -> Vec<usize> {
         (_, 0) => vec![],
         (ShapeKind::Line, _) | (_, 1) => vec![j - 1],
         _ => {
-            let mut earlier: Vec<usize> = (0..j).collect();
-            earlier.sort_by(|&a, &b| {
-                let (da, db) = (ideal[a].distance(ideal[j]), ideal[b].distance(ideal[j]));
-                da.total_cmp(&db).then(a.cmp(&b))
-            });
-            let mut lls = earlier[..2].to_vec();
-            lls.sort_unstable();
-            lls
+            // The two smallest of (distance, index): a pass, not a sort of every earlier FP
+            // (a sort made a 256-robot shape cost milliseconds, and a shape is built at every
+            // election, rebuild and morph).
+            let key = |a: usize| (ideal[a].distance(ideal[j]), a);
+            let less = |a: usize, b: usize| {
+                let ((da, ia), (db, ib)) = (key(a), key(b));
+                da.total_cmp(&db).then(ia.cmp(&ib)).is_lt()
+            };
+            let (mut first, mut second) = if less(1, 0) { (1, 0) } else { (0, 1) };
+            for a in 2..j {
+                if less(a, first) {
+                    (first, second) = (a, first);
+                } else if less(a, second) {
+                    second = a;
+                }
+            }
+            vec![first.min(second), first.max(second)]
         }
     }
 }
@@ -227,6 +236,23 @@ mod tests {
                 }
                 let bigger = Shape::new(kind, n + 1, 0.36);
                 assert_eq!(&bigger.fps[..n], &s.fps[..]);
+            }
+        }
+    }
+
+    #[test]
+    fn a_triangle_fp_follows_its_two_nearest_earlier_fps_ties_to_the_earlier() {
+        for kind in [ShapeKind::Equilateral, ShapeKind::Right] {
+            let s = Shape::new(kind, 300, 0.36);
+            for j in 2..300 {
+                // By definition: every earlier FP ordered by (distance, index), the first two.
+                let mut earlier: Vec<(f64, usize)> = (0..j)
+                    .map(|a| (s.ideal_m[a].distance(s.ideal_m[j]), a))
+                    .collect();
+                earlier.sort_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)));
+                let mut want = vec![earlier[0].1, earlier[1].1];
+                want.sort_unstable();
+                assert_eq!(s.fps[j].lls, want, "{kind:?} FP {j}");
             }
         }
     }
