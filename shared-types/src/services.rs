@@ -11,7 +11,7 @@ use crate::msg::world_to_observers::Truth;
 use core::fmt;
 use iceoryx2::config::Config;
 use iceoryx2::node::{Node, NodeBuilder};
-use iceoryx2::prelude::{ipc, LogLevel, NodeName, ServiceName, ZeroCopySend};
+use iceoryx2::prelude::{ipc, LogLevel, NodeName, Path, SemanticString, ServiceName, ZeroCopySend};
 use iceoryx2::service::port_factory::{event, publish_subscribe};
 
 /// The iceoryx2 service flavour of every process: inter-process, shared memory.
@@ -92,9 +92,23 @@ pub fn create_node(run_id: &str, role: &str) -> Result<Node<Svc>, OpenError> {
     node_with(run_id, role, &config())
 }
 
-/// iceoryx2's configuration with our limits.
-fn config() -> Config {
+/// Where iceoryx2 keeps its files (nodes, services' static configs, a tag file for every
+/// service and port a node opens, event sockets) unless a config file says otherwise: in
+/// memory. iceoryx2's default is `/tmp/iceoryx2/`, on many machines (this one) a disk: with
+/// 256 agents that is 25,000 files created and removed on the disk a run, most of the start.
+const ROOT_PATH: &[u8] = b"/dev/shm/swarm-iceoryx2/";
+
+/// iceoryx2's configuration with our limits: every process of ours, and the tests, use it.
+pub fn config() -> Config {
     let mut config = Config::global_config().clone();
+    let default_root = iceoryx2::config::Global::default();
+    if config.global.root_path() == default_root.root_path()
+        && std::path::Path::new("/dev/shm").is_dir()
+    {
+        if let Ok(p) = Path::new(ROOT_PATH) {
+            config.global.set_root_path(&p);
+        }
+    }
     // A subscriber keeps this many connections of departed publishers to drain them (iceoryx2:
     // 128, about 3.5 KB each and a subscriber: 450 KB; an agent has 4 to 11 subscribers).
     // Publishers depart here when an agent fails; a few at once at most.
