@@ -37,7 +37,8 @@ pub enum Command {
         #[arg(long, default_value_t = 20.0)]
         loop_duration_s: f64,
         /// Agent counts of realtime runs of the open field (none by default): missed step
-        /// deadlines, world-sim's late steps, when the formation was assigned.
+        /// deadlines, world-sim's late steps, when the formation was assigned, collisions,
+        /// whether it broke.
         #[arg(long, value_delimiter = ',')]
         realtime_agents: Vec<usize>,
         /// Simulated (and wall) seconds of each realtime run.

@@ -73,11 +73,16 @@ fn bench_writes_every_transport_and_loop_figure() {
     // However late some answers came, the rounds waited for them: the formation was assigned.
     let assigned = r["first_assignment_s"].as_f64();
     assert!(assigned.is_some_and(|t| (0.0..2.0).contains(&t)), "{r}");
+    // Three robots standing at their FPs in an open field: nothing to hit, nothing to break.
+    assert_eq!(r["collisions"], 0, "{r}");
+    assert_eq!(r["broken"], false, "{r}");
     let stdout = String::from_utf8_lossy(&o.stdout);
     assert!(
         stdout.contains("scan-service")
             && stdout.contains("3 agents")
-            && stdout.contains("realtime"),
+            && stdout.contains("realtime")
+            && stdout.contains("collisions")
+            && stdout.contains(" cores, "),
         "{stdout}"
     );
     assert!(

@@ -119,6 +119,10 @@ pub struct RealtimeResult {
     pub late_world_steps: u64,
     /// When every robot first had its FP, s; `None` if never.
     pub first_assignment_s: Option<f64>,
+    /// Collisions in the run (the report's count).
+    pub collisions: u64,
+    /// Whether the formation broke (the report's flag).
+    pub broken: bool,
 }
 
 /// Runs the open field with `n` agents in realtime for the duration and at the control period
@@ -152,6 +156,10 @@ pub fn realtime(
         missed_step_deadlines: count("missed_step_deadlines")?,
         late_world_steps: count("late_world_steps")?,
         first_assignment_s: r["first_assignment_s"].as_f64(),
+        collisions: count("collisions")?,
+        broken: r["broken"]
+            .as_bool()
+            .ok_or("report.json has no broken".to_string())?,
     })
 }
 

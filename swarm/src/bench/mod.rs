@@ -105,6 +105,8 @@ pub fn bench(plan: &BenchPlan, say: &dyn Fn(&str)) -> Result<Value, String> {
             "missed_step_deadlines": r.missed_step_deadlines,
             "late_world_steps": r.late_world_steps,
             "first_assignment_s": r.first_assignment_s,
+            "collisions": r.collisions,
+            "broken": r.broken,
         }));
     }
     let doc = json!({
@@ -130,7 +132,17 @@ fn us(ns: &Value) -> String {
 
 /// The table `swarm bench` prints.
 pub fn table(doc: &Value) -> String {
-    let mut out = vec!["transport (one way, us)        p50      p99     p999".to_string()];
+    let m = &doc["machine"];
+    let mut out = vec![
+        format!(
+            "machine: {} cores, {}, {} ({} build)",
+            m["cores"],
+            m["cpu"].as_str().unwrap_or("?"),
+            m["os"].as_str().unwrap_or("?"),
+            doc["build"].as_str().unwrap_or("?")
+        ),
+        "transport (one way, us)        p50      p99     p999".to_string(),
+    ];
     for t in doc["transport"].as_array().into_iter().flatten() {
         let l = &t["one_way_ns"];
         out.push(format!(
@@ -162,21 +174,27 @@ pub fn table(doc: &Value) -> String {
     for (i, r) in realtime.enumerate() {
         if i == 0 {
             out.push(
-                "realtime           steps   missed step deadlines   late world steps   assigned at"
+                "realtime           steps   missed step deadlines   late world steps   assigned at   collisions   broken"
                     .into(),
             );
         }
         let commands = r["steps"].as_f64().unwrap_or(0.0) * r["agents"].as_f64().unwrap_or(0.0);
         let missed = r["missed_step_deadlines"].as_f64().unwrap_or(0.0);
         out.push(format!(
-            "  {:>3} agents     {:>7}   {:>21}   {:>16}   {}",
+            "  {:>3} agents     {:>7}   {:>21}   {:>16}   {:>11}   {:>10}   {}",
             r["agents"].as_u64().unwrap_or(0),
             r["steps"].as_u64().unwrap_or(0),
             format!("{missed} ({:.1}%)", 100.0 * missed / commands.max(1.0)),
             r["late_world_steps"].as_u64().unwrap_or(0),
             r["first_assignment_s"]
                 .as_f64()
-                .map_or("never".into(), |t| format!("{t:.2} s"))
+                .map_or("never".into(), |t| format!("{t:.2} s")),
+            r["collisions"].as_u64().unwrap_or(0),
+            if r["broken"].as_bool().unwrap_or(false) {
+                "yes"
+            } else {
+                "no"
+            }
         ));
     }
     out.join("\n")
