@@ -103,7 +103,7 @@ pub fn config() -> Config {
     let mut config = Config::global_config().clone();
     let default_root = iceoryx2::config::Global::default();
     if config.global.root_path() == default_root.root_path()
-        && std::path::Path::new("/dev/shm").is_dir()
+        && std::fs::metadata("/dev/shm").is_ok_and(|m| m.is_dir() && !m.permissions().readonly())
     {
         if let Ok(p) = Path::new(ROOT_PATH) {
             config.global.set_root_path(&p);
@@ -384,6 +384,28 @@ impl Run {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn iceoryx2_keeps_our_files_in_memory_unless_configured_otherwise() {
+        let ours = config();
+        let default_root = iceoryx2::config::Global::default();
+        if Config::global_config().global.root_path() == default_root.root_path() {
+            // No config file of iceoryx2's own sets a root path (as on a fresh machine).
+            assert_eq!(ours.global.root_path().as_bytes(), ROOT_PATH);
+        } else {
+            assert_eq!(
+                ours.global.root_path(),
+                Config::global_config().global.root_path()
+            );
+        }
+        // Our limits are kept beside it.
+        assert_eq!(
+            ours.defaults
+                .publish_subscribe
+                .subscriber_expired_connection_buffer,
+            EXPIRED_CONNECTIONS
+        );
+    }
 
     #[test]
     fn bids_go_on_a_service_for_every_16_robots() {
