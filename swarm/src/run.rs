@@ -134,6 +134,11 @@ pub fn run(s: &Scenario, opts: &RunOptions) -> Result<RunOutcome, RunError> {
     let mut children = Children::start(s, opts, &scenario_path, cpu)?;
     let mut metrics = Metrics::new(s);
     let bar = progress_bar(s, opts.progress);
+    // Until the first step (a few seconds with hundreds of agents): say what it waits for.
+    bar.set_message(format!(
+        "starting {} agents, world-sim and the tracker",
+        s.robots.len()
+    ));
     let mut pending: VecDeque<Box<Truth>> = VecDeque::new();
     let mut latest: Vec<VecDeque<Status>> = vec![VecDeque::new(); run.agents];
     let mut current: Vec<Option<Status>> = vec![None; run.agents];
