@@ -136,18 +136,19 @@ pub fn run(args: &ChildArgs) -> Result<(), OpenError> {
             // and not in the first step each port is used in. With 256 agents that is some 1,500
             // shared-memory segments an agent maps, which in realtime made the first second's
             // steps miss their deadlines.
-            let _ = scan_sub.update_connections();
-            let _ = markers_sub.update_connections();
-            for sub in bids_subs.iter() {
-                let _ = sub.update_connections();
+            let ports: [&dyn UpdateConnections; 6] = [
+                &scan_sub,
+                &markers_sub,
+                &cmd_pub,
+                &bids_pub,
+                &flags_pub,
+                &status_pub,
+            ];
+            let subs = bids_subs.iter().map(|s| s as &dyn UpdateConnections);
+            let subs = subs.chain(flags_subs.iter().map(|s| s as &dyn UpdateConnections));
+            for port in ports.into_iter().chain(subs) {
+                let _ = port.update_connections();
             }
-            for sub in flags_subs.iter() {
-                let _ = sub.update_connections();
-            }
-            let _ = cmd_pub.update_connections();
-            let _ = bids_pub.update_connections();
-            let _ = flags_pub.update_connections();
-            let _ = status_pub.update_connections();
         }
         // The flags of step k - 1 are on the services of its turn: look there only (a look
         // goes through every publisher of a service). In lockstep all of them are in before

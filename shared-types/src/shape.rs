@@ -129,22 +129,18 @@ fn choose_lls(kind: ShapeKind, ideal: &[DVec2], j: usize) -> Vec<usize> {
         (_, 0) => vec![],
         (ShapeKind::Line, _) | (_, 1) => vec![j - 1],
         _ => {
-            // The two smallest of (distance, index): a pass, not a sort of every earlier FP
-            // (a sort made a 256-robot shape cost milliseconds, and a shape is built at every
-            // election, rebuild and morph).
-            let key = |a: usize| (ideal[a].distance(ideal[j]), a);
-            let less = |a: usize, b: usize| {
-                let ((da, ia), (db, ib)) = (key(a), key(b));
-                da.total_cmp(&db).then(ia.cmp(&ib)).is_lt()
+            // The two smallest of (distance, index): two passes, not a sort of every earlier
+            // FP (a sort made a 256-robot shape cost milliseconds, and a shape is built at
+            // every election, rebuild and morph).
+            let d = |a: usize| ideal[a].distance(ideal[j]);
+            let nearest = |skip: Option<usize>| {
+                (0..j)
+                    .filter(|&a| Some(a) != skip)
+                    .min_by(|&a, &b| d(a).total_cmp(&d(b)).then(a.cmp(&b)))
+                    .expect("j >= 2 earlier FPs")
             };
-            let (mut first, mut second) = if less(1, 0) { (1, 0) } else { (0, 1) };
-            for a in 2..j {
-                if less(a, first) {
-                    (first, second) = (a, first);
-                } else if less(a, second) {
-                    second = a;
-                }
-            }
+            let first = nearest(None);
+            let second = nearest(Some(first));
             vec![first.min(second), first.max(second)]
         }
     }

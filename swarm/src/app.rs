@@ -85,26 +85,19 @@ fn bench_command(
             shared_types::MAX_ROBOTS
         ));
     }
-    let d = realtime.duration_s;
-    if !(d.is_finite() && (1.0..=600.0).contains(&d)) {
-        return user_error(&format!(
-            "--realtime-duration-s {d} is not allowed: must be 1 to 600"
-        ));
-    }
-    let dt = realtime.dt_s;
-    if !(dt.is_finite() && (0.005..=0.5).contains(&dt)) {
-        return user_error(&format!(
-            "--realtime-dt-s {dt} is not allowed: must be 0.005 to 0.5"
-        ));
+    let ranges = [
+        ("--realtime-duration-s", realtime.duration_s, 1.0, 600.0),
+        ("--realtime-dt-s", realtime.dt_s, 0.005, 0.5),
+        ("--loop-duration-s", loop_duration_s, 2.0, 600.0),
+    ];
+    for (flag, v, lo, hi) in ranges {
+        if !(v.is_finite() && (lo..=hi).contains(&v)) {
+            return user_error(&format!("{flag} {v} is not allowed: must be {lo} to {hi}"));
+        }
     }
     if rounds < 100 {
         return user_error(&format!(
             "--rounds {rounds} is not allowed: must be at least 100"
-        ));
-    }
-    if !(loop_duration_s.is_finite() && (2.0..=600.0).contains(&loop_duration_s)) {
-        return user_error(&format!(
-            "--loop-duration-s {loop_duration_s} is not allowed: must be 2 to 600"
         ));
     }
     let plan = crate::bench::BenchPlan {

@@ -132,14 +132,15 @@ fn leftovers_of(start: &str) -> Vec<String> {
     shared_types::services::quiet_iceoryx2();
     let mut left = vec![];
     let prefix = format!("swarm/{start}");
-    let _ = Svc::list(&shared_types::services::config(), |s| {
+    let config = shared_types::services::config();
+    let _ = Svc::list(&config, |s| {
         let name = s.static_details.name().to_string();
         if name.starts_with(&prefix) {
             left.push(format!("service {name}"));
         }
         CallbackProgression::Continue
     });
-    let _ = Node::<Svc>::list(&shared_types::services::config(), |n| {
+    let _ = Node::<Svc>::list(&config, |n| {
         let name = match &n {
             NodeState::Alive(v) => v.details().as_ref().map(|d| d.name().to_string()),
             NodeState::Dead(v) => v.details().as_ref().map(|d| d.name().to_string()),
