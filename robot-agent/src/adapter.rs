@@ -31,7 +31,7 @@ const STARTUP_POLL: Duration = Duration::from_millis(10);
 /// Tracker deliveries kept, newest last.
 const MARKER_HISTORY: usize = 8;
 /// Steps a robot's newest flags are heard for (its heartbeat older than that: not heard).
-const FLAG_WINDOW_STEPS: u64 = 16;
+pub const FLAG_WINDOW_STEPS: u64 = 16;
 
 /// Runs agent `args.robot` until the run ends or SIGINT/SIGTERM.
 pub fn run(args: &ChildArgs) -> Result<(), OpenError> {
@@ -185,11 +185,7 @@ pub fn run(args: &ChildArgs) -> Result<(), OpenError> {
         let inputs = Inputs {
             step: k,
             t_s: s.t_s,
-            scan: ScanView {
-                angle_min_rad: s.angle_min_rad as f64,
-                angle_increment_rad: s.angle_increment_rad as f64,
-                ranges_m: s.ranges(),
-            },
+            scan: ScanView::of(s),
             markers: marker_poses,
             bids: &bids,
             flags: inbox.heard(k),
@@ -232,13 +228,15 @@ fn flag_steps_due(last: Option<u64>, k: u64, turns: u64) -> std::ops::Range<u64>
 
 /// One tracker delivery as the agent keeps it: its step and the poses it gave.
 #[derive(Default)]
-struct Frame {
-    step: u64,
-    poses: Vec<Option<Pose>>,
+pub struct Frame {
+    pub step: u64,
+    /// Robot i's marker pose, if detected.
+    pub poses: Vec<Option<Pose>>,
 }
 
 impl Frame {
-    fn fill(&mut self, m: &Markers) {
+    /// This frame as the delivery `m`, reusing its storage.
+    pub fn fill(&mut self, m: &Markers) {
         let n = (m.count as usize).min(m.markers.len());
         self.step = m.step;
         self.poses.clear();

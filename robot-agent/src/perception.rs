@@ -4,6 +4,7 @@
 
 use glam::DVec2;
 use shared_types::geometry::{wrap_angle, Pose};
+use shared_types::msg::world_to_agent::Scan;
 
 /// A scan as the agent reads it (`sensor_msgs/LaserScan` layout), body frame.
 #[derive(Clone, Copy, Debug)]
@@ -16,7 +17,16 @@ pub struct ScanView<'a> {
     pub ranges_m: &'a [f32],
 }
 
-impl ScanView<'_> {
+impl<'a> ScanView<'a> {
+    /// The view of scan message `s`.
+    pub fn of(s: &'a Scan) -> Self {
+        Self {
+            angle_min_rad: s.angle_min_rad as f64,
+            angle_increment_rad: s.angle_increment_rad as f64,
+            ranges_m: s.ranges(),
+        }
+    }
+
     /// The beam nearest to body-frame angle `a`, if the scan has beams.
     pub fn beam_at(&self, a: f64) -> Option<usize> {
         let n = self.ranges_m.len();

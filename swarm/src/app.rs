@@ -52,11 +52,21 @@ pub fn main() -> i32 {
             transport,
             wait,
             id,
-            peers,
-        } => match crate::bench::transport::echo(transport, wait, &id, peers.as_deref()) {
+        } => match crate::bench::transport::echo(transport, wait, &id) {
             Ok(()) => 0,
             Err(e) => {
                 eprintln!("swarm bench-echo: {e}");
+                1
+            }
+        },
+        Command::BenchAgent {
+            scenario,
+            robot,
+            dir,
+        } => match crate::bench::socket_agent::run(&scenario, robot, &dir) {
+            Ok(()) => 0,
+            Err(e) => {
+                eprintln!("swarm bench-agent {robot}: {e}");
                 1
             }
         },

@@ -60,11 +60,19 @@ pub enum Command {
         wait: crate::bench::transport::Wait,
         #[arg(long)]
         id: String,
-        /// Unix datagram only: this echo is one of a control loop's agents, `I/N` of the ids
-        /// `<id without its -I>-0..N`, and broadcasts a flags-sized datagram to the others each
-        /// message, as the agents' flags go to every agent.
-        #[arg(long, value_name = "I/N")]
-        peers: Option<String>,
+    },
+    /// (Used by `swarm bench`.) One agent of the control loop over Unix datagram sockets.
+    #[command(hide = true)]
+    BenchAgent {
+        /// The loop's scenario file.
+        #[arg(long)]
+        scenario: PathBuf,
+        /// The robot this agent controls.
+        #[arg(long)]
+        robot: usize,
+        /// Where the loop's sockets are.
+        #[arg(long)]
+        dir: PathBuf,
     },
     /// Check a scenario file and print what it describes.
     Check {

@@ -59,6 +59,9 @@ fn bench_writes_every_transport_and_loop_figure() {
     assert!(l["agent_rss_bytes"].as_u64().unwrap() > 1_000_000, "{l}");
     let s = &l["sense_to_act_ns"];
     assert!(0 < s["p50"].as_u64().unwrap() && s["p50"].as_u64() <= s["p99"].as_u64());
+    // The same loop over sockets (the bench fails if its robots did not drive).
+    let u = &l["unix_datagram_sense_to_act_ns"];
+    assert!(0 < u["p50"].as_u64().unwrap() && u["p50"].as_u64() <= u["p99"].as_u64());
     // The realtime run: world-sim's counts, at most one missed command a robot a step.
     let r = &doc["realtime"].as_array().unwrap()[0];
     assert_eq!(r["agents"], 3);

@@ -2,7 +2,7 @@
 //! the camera delivered as of that step on `tracker/markers`, and wakes the agents that may be
 //! waiting for it.
 
-use crate::camera::Camera;
+use crate::camera::{Camera, Frame};
 use shared_types::geometry::Pose;
 use shared_types::msg::tracker_to_agent::{Marker, Markers};
 use shared_types::msg::world_to_observers::{Truth, SLOT_EMPTY};
@@ -58,25 +58,7 @@ pub fn run(args: &ChildArgs) -> Result<(), OpenError> {
                 continue;
             };
             let mut out = out.write_payload(Markers::default());
-            let m = out.payload_mut();
-            m.step = t.step;
-            m.count = n as u32;
-            if let Some(f) = frame {
-                m.capture_t_s = f.capture_t_s;
-                for (slot, det) in m.markers.iter_mut().zip(&f.markers) {
-                    if let Some(p) = det {
-                        *slot = Marker {
-                            x_m: p.x,
-                            y_m: p.y,
-                            yaw_rad: p.yaw,
-                            valid: 1,
-                            _pad: [0; 7],
-                        };
-                    }
-                }
-            } else {
-                m.capture_t_s = f64::NAN;
-            }
+            fill_markers(out.payload_mut(), t.step, n, frame);
             if out.send().is_err() {
                 continue;
             }
@@ -92,6 +74,29 @@ pub fn run(args: &ChildArgs) -> Result<(), OpenError> {
                     let _ = w.notify();
                 }
             }
+        }
+    }
+}
+
+/// `m` (all markers invalid) as the delivery of step `step` for `n` robots: the detections of
+/// `frame`, or none (capture time NaN) while no frame has been delivered.
+pub fn fill_markers(m: &mut Markers, step: u64, n: usize, frame: Option<&Frame>) {
+    m.step = step;
+    m.count = n as u32;
+    let Some(f) = frame else {
+        m.capture_t_s = f64::NAN;
+        return;
+    };
+    m.capture_t_s = f.capture_t_s;
+    for (slot, det) in m.markers.iter_mut().zip(&f.markers) {
+        if let Some(p) = det {
+            *slot = Marker {
+                x_m: p.x,
+                y_m: p.y,
+                yaw_rad: p.yaw,
+                valid: 1,
+                _pad: [0; 7],
+            };
         }
     }
 }

@@ -80,6 +80,32 @@ pub fn world_params(s: &Scenario) -> (WorldParams, LaserParams) {
     (wp, lp)
 }
 
+/// Robot `i`'s scan of step `k` at `t_s`: its laser's true ranges (into `buf`, one per beam), its
+/// noise from `rng`, as the message an agent gets.
+pub fn sense(
+    world: &World,
+    i: usize,
+    (params, laser): (&WorldParams, &LaserParams),
+    rng: &mut ChaCha8Rng,
+    buf: &mut [f32],
+    (k, t_s): (u64, f64),
+) -> Scan {
+    world.cast_scan(i, params, laser, buf);
+    add_noise(buf, laser.range_noise_sd_m, laser.range_max_m, rng);
+    let mut scan = Scan {
+        step: k,
+        t_s,
+        angle_min_rad: -core::f32::consts::PI,
+        angle_increment_rad: core::f32::consts::TAU / laser.beams as f32,
+        range_min_m: 0.0,
+        range_max_m: laser.range_max_m as f32,
+        beams: laser.beams as u32,
+        ..Scan::default()
+    };
+    scan.ranges_m[..laser.beams].copy_from_slice(buf);
+    scan
+}
+
 /// A command as the world will drive it: finite, or nothing.
 fn sane(c: &Cmd) -> (f64, f64) {
     if c.v_mps.is_finite() && c.omega_radps.is_finite() {
@@ -248,24 +274,14 @@ pub fn run(args: &ChildArgs) -> Result<(), WorldError> {
             if world.robots[i].slot != SLOT_ACTIVE {
                 continue;
             }
-            world.cast_scan(i, &params, &laser, &mut scan_buf);
-            add_noise(
-                &mut scan_buf,
-                laser.range_noise_sd_m,
-                laser.range_max_m,
+            let scan = sense(
+                &world,
+                i,
+                (&params, &laser),
                 &mut rngs[i],
+                &mut scan_buf,
+                (k, t_s),
             );
-            let mut scan = Scan {
-                step: k,
-                t_s,
-                angle_min_rad: -core::f32::consts::PI,
-                angle_increment_rad: core::f32::consts::TAU / laser.beams as f32,
-                range_min_m: 0.0,
-                range_max_m: laser.range_max_m as f32,
-                beams: laser.beams as u32,
-                ..Scan::default()
-            };
-            scan.ranges_m[..laser.beams].copy_from_slice(&scan_buf);
             let _ = scans[i].send_copy(scan);
             let _ = wakes[i].notify();
         }

@@ -1,16 +1,15 @@
 //! The control loop at N agents: a generated open-field scenario run in lockstep, world-sim
 //! timing each step from its first scan sent to the last command back (sense to act); its
-//! speed against real time; the agents' peak resident memory. Beside it, the same loop shape
-//! over Unix datagram sockets: world to N echo processes and back, a scan-sized message each
-//! way, with no control in between.
+//! speed against real time; the agents' peak resident memory. Beside it, the same loop over
+//! Unix datagram sockets ([`super::socket_loop`]): the same world, tracker and agent code,
+//! as many steps.
 
-use super::transport::{Transport, Wait};
+use super::socket_loop;
 use super::Percentiles;
 use crate::run::{run, RunOptions};
 use shared_types::scenario;
 use shared_types::shape::{Shape, ShapeKind};
 use std::path::Path;
-use std::time::{Duration, Instant};
 
 /// What one agent count came to.
 pub struct LoopResult {
@@ -97,7 +96,19 @@ pub fn measure(
         .map(|(_, b)| *b)
         .max()
         .unwrap_or(0);
-    let unix_datagram = unix_loop(bin_dir, &format!("{run_id}-unix"), n, steps.min(2000))?;
+    // The same loop over sockets, as many steps (the agents read the scenario from a file).
+    let scenario_path = dir.join("scenario.toml");
+    std::fs::write(&scenario_path, open_field(n, duration_s, 0.02, "lockstep"))
+        .map_err(|e| format!("{}: {e}", scenario_path.display()))?;
+    // Socket paths are short (108 bytes at most), so not under `out`.
+    let sock_dir = std::env::temp_dir().join(format!("swarm-{run_id}-sockets"));
+    let sockets = socket_loop::measure(bin_dir, &sock_dir, &scenario_path, &s, steps);
+    let _ = std::fs::remove_dir_all(&sock_dir);
+    let sockets = sockets.map_err(|e| format!("the loop over Unix datagram sockets: {e}"))?;
+    let course_m = s.formation.speed_mps * steps as f64 * s.dt_s;
+    drove_the_course(&sockets.travel_m, course_m)
+        .map_err(|e| format!("the loop over Unix datagram sockets: {e}"))?;
+    let unix_datagram = sockets.sense_to_act;
     Ok(LoopResult {
         agents: n,
         sense_to_act,
@@ -170,78 +181,31 @@ fn loop_seconds(text: &str) -> Option<f64> {
         .and_then(|v| v.trim().parse().ok())
 }
 
-/// The same loop shape over Unix datagram sockets, blocking: per step, a scan-sized datagram
-/// to each of `n` echo processes, which send a flags-sized datagram to each other (as the
-/// agents' flags go to every agent) and answer; ns per step from the first scan sent to the
-/// last answer. No physics, control or tracker: only the messages.
-pub fn unix_loop(
-    bin_dir: &Path,
-    base: &str,
-    n: usize,
-    steps: usize,
-) -> Result<Percentiles, String> {
-    // Placed as a lockstep run of n agents is: with few, the bench (world-sim's part here)
-    // and the echoes share one CPU.
-    let place = crate::launch::placement(
-        true,
-        n,
-        &crate::launch::allowed_cpus(),
-        crate::launch::current_cpu(),
-    );
-    let cpu = place.map(|p| p.children);
-    let _pinned = cpu.and_then(|c| crate::launch::pin_this_thread(&[c]));
-    let mut ends = vec![];
-    let mut children = vec![];
-    for i in 0..n {
-        let id = format!("{base}-{i}");
-        let peers = format!("{i}/{n}");
-        ends.push(super::transport::End::open(
-            Transport::UnixDatagram,
-            &id,
-            true,
-            Wait::Blocking,
-        )?);
-        let args: Vec<String> = [
-            "bench-echo",
-            "--transport",
-            "unix-datagram",
-            "--wait",
-            "blocking",
-            "--id",
-            &id,
-            "--peers",
-            &peers,
-        ]
+/// Whether the agents did the agents' work: every robot drove at least a quarter of the
+/// `course_m` the leader's speed makes (not all of it: the election takes the first seconds
+/// at 256 robots).
+fn drove_the_course(travel_m: &[f64], course_m: f64) -> Result<(), String> {
+    match travel_m
         .iter()
-        .map(|s| s.to_string())
-        .collect();
-        children.push(
-            crate::launch::spawn_on(bin_dir, "swarm", &args, cpu).map_err(|e| e.to_string())?,
-        );
+        .enumerate()
+        .find(|(_, d)| d.is_nan() || **d <= 0.25 * course_m)
+    {
+        Some((i, d)) => Err(format!(
+            "robot {i} drove {d:.3} m of the {course_m:.3} m course"
+        )),
+        None => Ok(()),
     }
-    let result = (|| {
-        for e in ends.iter_mut() {
-            e.hello(Wait::Blocking)?;
-        }
-        let mut ns = Vec::with_capacity(steps);
-        for k in 1..=steps as u64 {
-            let t0 = Instant::now();
-            for e in ends.iter_mut() {
-                e.send(k);
-            }
-            for e in ends.iter_mut() {
-                e.recv_seq(k, Wait::Blocking)?;
-            }
-            ns.push(t0.elapsed().as_nanos() as u64);
-        }
-        let mut steady = ns.split_off(ns.len().min(50));
-        Ok(Percentiles::of(&mut steady))
-    })();
-    for e in ends.iter_mut() {
-        e.send(super::transport::END);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::drove_the_course;
+
+    #[test]
+    fn a_robot_that_stood_still_fails_the_loop() {
+        assert!(drove_the_course(&[0.70, 0.69, 0.69], 0.7).is_ok());
+        let e = drove_the_course(&[0.70, 0.1, f64::NAN], 0.7).unwrap_err();
+        assert_eq!(e, "robot 1 drove 0.100 m of the 0.700 m course");
+        assert!(drove_the_course(&[0.70, f64::NAN], 0.7).is_err());
     }
-    for c in children.iter_mut() {
-        let _ = crate::launch::wait_or_kill(c, Duration::from_secs(2));
-    }
-    result
 }

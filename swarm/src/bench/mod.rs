@@ -2,7 +2,10 @@
 //! memory at each agent count; bench.json and a table.
 
 pub mod control_loop;
+pub mod socket_agent;
+pub mod socket_loop;
 pub mod transport;
+pub mod wire;
 
 use serde_json::{json, Value};
 use std::path::{Path, PathBuf};

@@ -297,10 +297,8 @@ pub(super) const END: u64 = u64::MAX;
 /// Until the echo answers, the first ping is repeated this often.
 const HELLO: Duration = Duration::from_millis(2);
 
-/// The echo side (`swarm bench-echo`): sends every message back until the last; with
-/// `peers` (`I/N`) it first takes in the flags the others sent and sends its own to them all.
-pub fn echo(t: Transport, wait: Wait, id: &str, peers: Option<&str>) -> BenchResult<()> {
-    let mut flags = peers.map(|p| FlagSockets::open(id, p)).transpose()?;
+/// The echo side (`swarm bench-echo`): sends every message back until the last.
+pub fn echo(t: Transport, wait: Wait, id: &str) -> BenchResult<()> {
     let mut end = End::open(t, id, false, wait)?;
     let idle = Duration::from_secs(30);
     loop {
@@ -310,60 +308,7 @@ pub fn echo(t: Transport, wait: Wait, id: &str, peers: Option<&str>) -> BenchRes
         if seq == END {
             return Ok(());
         }
-        if let Some(f) = flags.as_mut() {
-            f.exchange();
-        }
         end.send(seq);
-    }
-}
-
-/// The flags of a control loop over Unix datagram sockets: a socket of its own that the other
-/// agents send their flags to, and theirs.
-struct FlagSockets {
-    sock: UnixDatagram,
-    own: PathBuf,
-    others: Vec<PathBuf>,
-}
-
-/// The size of the agents' flags message.
-const FLAGS_BYTES: usize = core::mem::size_of::<shared_types::msg::agent_to_agent::Flags>();
-
-impl FlagSockets {
-    /// Agent `i` of `n` (`peers` = "I/N"), whose id is `<base>-<i>`.
-    fn open(id: &str, peers: &str) -> BenchResult<Self> {
-        let bad = || format!("--peers {peers}: expected I/N with I < N");
-        let (i, n) = peers.split_once('/').ok_or_else(bad)?;
-        let (i, n): (usize, usize) = (i.parse().map_err(|_| bad())?, n.parse().map_err(|_| bad())?);
-        let base = id
-            .strip_suffix(&format!("-{i}"))
-            .filter(|_| i < n)
-            .ok_or_else(bad)?;
-        let own = sock_path(id, "flags");
-        let _ = std::fs::remove_file(&own);
-        let sock = UnixDatagram::bind(&own).map_err(|x| format!("{}: {x}", own.display()))?;
-        sock.set_nonblocking(true).map_err(|x| x.to_string())?;
-        let others = (0..n)
-            .filter(|&j| j != i)
-            .map(|j| sock_path(&format!("{base}-{j}"), "flags"))
-            .collect();
-        Ok(FlagSockets { sock, own, others })
-    }
-
-    /// Takes in what has come, then sends to every other agent (one that is not up yet misses
-    /// it, as an iceoryx2 subscriber not yet connected would).
-    fn exchange(&mut self) {
-        let mut b = [0u8; FLAGS_BYTES];
-        while self.sock.recv(&mut b).is_ok() {}
-        let b = [1u8; FLAGS_BYTES];
-        for o in &self.others {
-            let _ = self.sock.send_to(&b, o);
-        }
-    }
-}
-
-impl Drop for FlagSockets {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_file(&self.own);
     }
 }
 
