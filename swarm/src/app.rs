@@ -65,7 +65,11 @@ pub fn main() -> i32 {
             dir,
         } => match crate::bench::socket_agent::run(&scenario, robot, &dir) {
             Ok(()) => 0,
-            Err(e) => {
+            Err(crate::bench::socket_agent::AgentError::Usage(e)) => {
+                eprintln!("swarm bench-agent: {e}");
+                2
+            }
+            Err(crate::bench::socket_agent::AgentError::Loop(e)) => {
                 eprintln!("swarm bench-agent {robot}: {e}");
                 1
             }

@@ -61,7 +61,7 @@ pub enum Command {
         #[arg(long)]
         id: String,
     },
-    /// (Used by `swarm bench`.) One agent of the control loop over Unix datagram sockets.
+    /// One agent of `swarm bench`'s control loop over Unix datagram sockets (internal).
     #[command(hide = true)]
     BenchAgent {
         /// The loop's scenario file.

@@ -24,22 +24,34 @@ use std::time::Duration;
 /// How long an agent waits for the world's next step, or for room in a full queue.
 const LIMIT: Duration = Duration::from_secs(30);
 
+/// Why `swarm bench-agent` ended early.
+#[derive(Debug)]
+pub enum AgentError {
+    /// The scenario or the robot index is not usable (exit status 2).
+    Usage(String),
+    /// The loop failed: a socket, or the world silent.
+    Loop(String),
+}
+
 /// Runs robot `me`'s agent of the scenario at `scenario_path` until the world says the end
 /// or is gone, or SIGINT/SIGTERM.
-pub fn run(scenario_path: &Path, me: usize, dir: &Path) -> Result<(), String> {
-    let r = agent(scenario_path, me, dir);
+pub fn run(scenario_path: &Path, me: usize, dir: &Path) -> Result<(), AgentError> {
+    let s = scenario::load(scenario_path, &[]).map_err(|e| AgentError::Usage(e.to_string()))?;
+    let n = s.robots.len();
+    if me >= n {
+        return Err(AgentError::Usage(format!(
+            "--robot must be below {n}, the scenario's robots"
+        )));
+    }
+    let r = agent(&s, me, dir);
     if termination_requested() {
         return Ok(());
     }
-    r
+    r.map_err(AgentError::Loop)
 }
 
-fn agent(scenario_path: &Path, me: usize, dir: &Path) -> Result<(), String> {
-    let s = scenario::load(scenario_path, &[]).map_err(|e| e.to_string())?;
+fn agent(s: &scenario::Scenario, me: usize, dir: &Path) -> Result<(), String> {
     let n = s.robots.len();
-    if me >= n {
-        return Err(format!("--robot must be below {n}, the scenario's robots"));
-    }
     // Flags on the same turns as the run's agents send them.
     let run = Run::new("bench", n);
     let (turns, my_turn) = (run.flag_turns() as u64, run.flag_turn_of(me) as u64);
@@ -56,7 +68,7 @@ fn agent(scenario_path: &Path, me: usize, dir: &Path) -> Result<(), String> {
         return Err("no world to say hello to".into());
     }
 
-    let mut agent = Agent::new(AgentConfig::from_scenario(&s, me));
+    let mut agent = Agent::new(AgentConfig::from_scenario(s, me));
     let mut flags = FlagInbox::new(n, FLAG_WINDOW_STEPS);
     let mut bids: Vec<Bids> = Vec::new();
     let mut heard: Vec<Flags> = Vec::new();
