@@ -2,7 +2,7 @@
 //! sense (no wall-clock limits: the machine is shared), and nothing of its runs is left.
 
 use std::time::Duration;
-use swarm_tests::{leftovers_of_runs, read_json, root, swarm, unique};
+use swarm_tests::{bin_dir, leftovers_of_runs, read_json, root, run_report, swarm, unique};
 
 #[test]
 fn bench_writes_every_transport_and_loop_figure() {
@@ -99,4 +99,50 @@ fn bench_writes_every_transport_and_loop_figure() {
         .filter(|e| e.file_name().to_string_lossy().contains(&id))
         .collect();
     assert!(socks.is_empty(), "socket files left: {socks:?}");
+}
+
+/// The socket column is the same loop: run over Unix datagram sockets, the same world,
+/// tracker and agent code drive the robots where a lockstep run over iceoryx2 drives them (to
+/// trace.csv's 10 um), so what differs between the two is the transport alone.
+#[test]
+fn the_loop_over_sockets_drives_the_robots_as_a_run_does() {
+    let (id, out) = unique("same-loop");
+    std::fs::create_dir_all(&out).unwrap();
+    let path = out.join("open-3.toml");
+    let text = swarm::bench::control_loop::open_field(3, 3.0, 0.02, "lockstep");
+    std::fs::write(&path, &text).unwrap();
+    let (report, _, run_out) =
+        run_report(&path.display().to_string(), "same-loop-run", &["--trace"]);
+    assert_eq!(report["ended_by"], "duration", "{report}");
+    assert_eq!(report["broken"], false, "{report}");
+
+    let steps = 120; // 2.4 s: the election, then the formation under way
+    let s = shared_types::scenario::load(&path, &[]).unwrap();
+    let sockets = std::env::temp_dir().join(format!("swarm-{id}-sockets"));
+    let got = swarm::bench::socket_loop::measure(&bin_dir(), &sockets, &path, &s, steps);
+    let _ = std::fs::remove_dir_all(&sockets);
+    let got = got.expect("the loop over sockets runs");
+
+    // The run's truth at t = 120 steps is the world after 120 steps.
+    let t = format!("{:.2}", steps as f64 * s.dt_s);
+    let trace = std::fs::read_to_string(run_out.join("trace.csv")).unwrap();
+    let rows: Vec<Vec<f64>> = trace
+        .lines()
+        .skip(1)
+        .filter(|l| l.split(',').next() == Some(t.as_str()))
+        .map(|l| l.split(',').take(5).map(|v| v.parse().unwrap()).collect())
+        .collect();
+    assert_eq!(rows.len(), 3, "three robots at t = {t}");
+    for r in &rows {
+        let i = r[1] as usize;
+        let p = got.poses[i];
+        let start = s.robots[i].pose();
+        assert!(p.x - start.x > 0.1, "robot {i} drove: {p:?} from {start:?}");
+        for (ours, run) in [(p.x, r[2]), (p.y, r[3]), (p.yaw, r[4])] {
+            assert!(
+                (ours - run).abs() <= 1e-5,
+                "robot {i} at t = {t}: sockets {p:?}, the run {r:?}"
+            );
+        }
+    }
 }

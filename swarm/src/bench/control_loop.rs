@@ -106,7 +106,10 @@ pub fn measure(
     let _ = std::fs::remove_dir_all(&sock_dir);
     let sockets = sockets.map_err(|e| format!("the loop over Unix datagram sockets: {e}"))?;
     let course_m = s.formation.speed_mps * steps as f64 * s.dt_s;
-    drove_the_course(&sockets.travel_m, course_m)
+    let travel_m: Vec<f64> = (sockets.poses.iter().zip(&s.robots))
+        .map(|(p, r)| p.x - r.pose().x)
+        .collect();
+    drove_the_course(&travel_m, course_m)
         .map_err(|e| format!("the loop over Unix datagram sockets: {e}"))?;
     let unix_datagram = sockets.sense_to_act;
     Ok(LoopResult {

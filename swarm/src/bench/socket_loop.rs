@@ -28,9 +28,8 @@ const LIMIT: Duration = Duration::from_secs(20);
 /// What the loop over sockets came to.
 pub struct SocketLoop {
     pub sense_to_act: Percentiles,
-    /// How far each robot drove along x (the open field's course), m: the agents ran their
-    /// controllers.
-    pub travel_m: Vec<f64>,
+    /// Every robot's pose after the steps (as a run's truth of the step after the last).
+    pub poses: Vec<Pose>,
 }
 
 /// Runs `steps` steps of scenario `s` (written at `scenario_path`, for the agents) with its
@@ -172,12 +171,7 @@ fn run_steps(
     let mut steady = ns.split_off(ns.len().min(50));
     Ok(SocketLoop {
         sense_to_act: Percentiles::of(&mut steady),
-        travel_m: world
-            .poses()
-            .iter()
-            .zip(&poses)
-            .map(|(p, q)| p.x - q.x)
-            .collect(),
+        poses: world.poses().to_vec(),
     })
 }
 
