@@ -651,10 +651,16 @@ impl Agent {
         }
         let resolution = self.cfg.beam_resolution_rad;
         let path_open = |b: f64| path_clear(scan, b, self.cfg.radius_m);
-        if let Some(run) = self
-            .escape
-            .update(t_s, own.yaw, cmd.0, away, objs, &path_open, resolution, p)
-        {
+        if let Some(run) = self.escape.update(
+            t_s,
+            own.yaw,
+            cmd.0,
+            (away, self.straying(seen)),
+            objs,
+            &path_open,
+            resolution,
+            p,
+        ) {
             status.mode = MODE_ESCAPING;
             let (ve, we) = escape_cmd(&run, own.yaw, p.k_omega);
             // Escaping still slows for what is ahead and turns away from what is near: the
@@ -669,6 +675,22 @@ impl Agent {
             cmd = (slow_down(ve, objs, p), we + w_avoid);
         }
         cmd
+    }
+
+    /// Whether this follower is about to lose sight of its LLs: the nearest in sight is
+    /// beyond [`ESCAPE_LEASH`] of R_scan.
+    fn straying(&self, seen: &[Sighting]) -> bool {
+        let a = &self.formation.current;
+        let Some(fp) = a.fp_of(self.cfg.robot).filter(|&fp| fp != 0) else {
+            return false;
+        };
+        let nearest = a
+            .lls_of(fp)
+            .iter()
+            .filter_map(|(r, _)| seen.iter().find(|s| s.robot == *r))
+            .map(Sighting::range_m)
+            .fold(f64::INFINITY, f64::min);
+        nearest.is_finite() && nearest > ESCAPE_LEASH * self.cfg.r_scan_m
     }
 
     /// The formation's command for this robot: the FL's pursuit or a follower's VC and AVC,
@@ -823,6 +845,10 @@ fn avc_pass_through(w_avc: f64, v: f64, objs: &[Object], p: &Params) -> f64 {
         w_avc
     }
 }
+
+/// An escape ends once the nearest LL in sight is this far, as a fraction of R_scan (a
+/// follower that sees none within R_scan counts as broken).
+const ESCAPE_LEASH: f64 = 0.8;
 
 /// How far an escape path must be clear, m.
 const ESCAPE_PATH_M: f64 = 0.3;

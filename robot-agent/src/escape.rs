@@ -66,22 +66,24 @@ pub fn escape_bearing(
 
 impl Escape {
     /// Updates the trap timer and starts or ends an escape. `v_final_mps` is the speed the
-    /// avoidance left, `wanted_mps` the VC's output before it, `away` whether the robot is
-    /// beyond R_dzone of its FP. Returns the escape under way, if any.
+    /// avoidance left, `away` whether the robot is beyond R_dzone of its FP, `straying`
+    /// whether it is about to lose sight of its LLs: an escape ends there, before T_escape
+    /// (the paper wants T_escape "short enough so that it does not stray from the
+    /// formation", and no one time is, for every layout). Returns the escape under way, if any.
     #[allow(clippy::too_many_arguments)]
     pub fn update(
         &mut self,
         t_s: f64,
         yaw_rad: f64,
         v_final_mps: f64,
-        away: bool,
+        (away, straying): (bool, bool),
         objects: &[Object],
         path_open: &dyn Fn(f64) -> bool,
         resolution_rad: f64,
         p: &Params,
     ) -> Option<EscapeRun> {
         if let Some(run) = self.active {
-            if t_s < run.until_s {
+            if t_s < run.until_s && !straying {
                 return Some(run);
             }
             self.active = None;
@@ -175,33 +177,72 @@ mod tests {
         assert_eq!(escape_bearing(&boxed, &ANY, res, &p), None);
     }
 
+    /// Jittering +-0.02 m/s in front of `wall` from t = 0 gets nowhere: trapped after T_trap
+    /// (1.5 s), not before.
+    fn until_trapped(e: &mut Escape, wall: &[Object], p: &Params) -> EscapeRun {
+        let mut run = None;
+        for k in 0..=75 {
+            let v = if k % 2 == 0 { 0.02 } else { -0.02 };
+            run = e.update(
+                k as f64 * 0.02,
+                0.0,
+                v,
+                (true, false),
+                wall,
+                &ANY,
+                deg(1.0),
+                p,
+            );
+            if k < 75 {
+                assert!(run.is_none(), "not before T_trap (k = {k})");
+            }
+        }
+        run.expect("trapped after 1.5 s")
+    }
+
     #[test]
     fn trapped_only_after_t_trap_slow_away_from_the_fp() {
         let p = Params::default();
         let wall = [obj(0.0, 0.03)];
         let mut e = Escape::default();
-        // Jittering +-0.02 m/s in front of a wall gets nowhere: trapped after T_trap.
-        let mut run = None;
-        for k in 0..=75 {
-            let v = if k % 2 == 0 { 0.02 } else { -0.02 };
-            run = e.update(k as f64 * 0.02, 0.0, v, true, &wall, &ANY, deg(1.0), &p);
-            if k < 75 {
-                assert!(run.is_none(), "not before T_trap (k = {k})");
-            }
-        }
-        let run = run.expect("trapped after 1.5 s");
+        let run = until_trapped(&mut e, &wall, &p);
         assert!((run.heading_rad - deg(91.0)).abs() < 1e-9);
         assert_eq!(run.speed_mps, 0.07);
         assert!((run.until_s - 11.5).abs() < 1e-9);
         // It holds until T_escape has passed.
         assert_eq!(
-            e.update(5.0, 1.0, 0.07, true, &[], &ANY, deg(1.0), &p),
+            e.update(5.0, 1.0, 0.07, (true, false), &[], &ANY, deg(1.0), &p),
             Some(run)
         );
         assert_eq!(
-            e.update(11.5, 1.0, 0.07, true, &[], &ANY, deg(1.0), &p),
+            e.update(11.5, 1.0, 0.07, (true, false), &[], &ANY, deg(1.0), &p),
             None
         );
+    }
+
+    #[test]
+    fn an_escape_ends_early_when_the_robot_strays_from_its_lls() {
+        let p = Params::default();
+        let wall = [obj(0.0, 0.03)];
+        let mut e = Escape::default();
+        let run = until_trapped(&mut e, &wall, &p);
+        assert_eq!(
+            e.update(3.0, 1.0, 0.07, (true, false), &[], &ANY, deg(1.0), &p),
+            Some(run)
+        );
+        // 8.5 s before T_escape is over, its LLs near the edge of R_scan: the VC again.
+        assert_eq!(
+            e.update(3.02, 1.0, 0.07, (true, true), &[], &ANY, deg(1.0), &p),
+            None
+        );
+        assert_eq!(e.active, None);
+        // Trapped again only after another T_trap, not at once.
+        for k in 0..75 {
+            let t = 3.04 + k as f64 * 0.02;
+            assert!(e
+                .update(t, 0.0, 0.0, (true, false), &wall, &ANY, deg(1.0), &p)
+                .is_none());
+        }
     }
 
     #[test]
@@ -212,17 +253,26 @@ mod tests {
         for k in 0..200 {
             let t = k as f64 * 0.02;
             assert!(e
-                .update(t, 0.0, 0.0, false, &wall, &ANY, deg(1.0), &p)
+                .update(t, 0.0, 0.0, (false, false), &wall, &ANY, deg(1.0), &p)
                 .is_none());
             assert!(e
-                .update(t, 0.0, 0.0, true, &[], &ANY, deg(1.0), &p)
+                .update(t, 0.0, 0.0, (true, false), &[], &ANY, deg(1.0), &p)
                 .is_none());
         }
         // Moving on beside a wall is not trapped.
         let mut e = Escape::default();
         for k in 0..200 {
             assert!(e
-                .update(k as f64 * 0.02, 0.0, 0.03, true, &wall, &ANY, deg(1.0), &p)
+                .update(
+                    k as f64 * 0.02,
+                    0.0,
+                    0.03,
+                    (true, false),
+                    &wall,
+                    &ANY,
+                    deg(1.0),
+                    &p
+                )
                 .is_none());
         }
     }

@@ -69,3 +69,64 @@ fn trapped_follower_escapes_and_rejoins() {
     assert!(d_error < 0.05, "robot 2 ends {d_error} m from its FP");
     assert!(swarm_tests::leftovers(&id).is_empty());
 }
+
+/// An escape ends before it takes a follower out of its LLs' sight: in the funnel at 0.09 m/s
+/// the equilateral's robot 1, moving to the back of the line, is trapped facing backwards in
+/// the taper and escapes backwards (with a 10 s escape it drove 1.9 m from its LL and the
+/// formation broke). Now no escaping follower gets beyond about 0.8 R_scan (1 m) of its
+/// nearest LL, and the formation holds.
+#[test]
+fn an_escape_stops_short_of_losing_the_leaders() {
+    let (r, _, out) = run_report(
+        "scenarios/funnel.toml",
+        "escape-leash",
+        &[
+            "--set",
+            "formation.speed_mps=0.09",
+            "--set",
+            "formation.shape=equilateral",
+            "--seed",
+            "1",
+            "--trace",
+        ],
+    );
+    let escapes = r["events"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|e| e["kind"] == "escape" && e["robot"] == 1)
+        .count();
+    assert!(escapes >= 1, "robot 1 never escaped: {r:#}");
+    assert_eq!(r["broken"], false, "{r:#}");
+    assert_eq!(r["completed"], true, "{r:#}");
+    // t_s,robot,x_m,y_m,yaw_rad,slot,fp,lls,shape,scale,mode,... (mode 3: escaping)
+    let trace = std::fs::read_to_string(out.join("trace.csv")).unwrap();
+    let rows: Vec<Vec<&str>> = trace
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').collect())
+        .collect();
+    let at = |t: &str, robot: &str| -> (f64, f64) {
+        let row = rows.iter().find(|x| x[0] == t && x[1] == robot).unwrap();
+        (row[2].parse().unwrap(), row[3].parse().unwrap())
+    };
+    let mut escaping_steps = 0;
+    for x in rows.iter().filter(|x| x[10] == "3" && !x[7].is_empty()) {
+        escaping_steps += 1;
+        let (px, py) = at(x[0], x[1]);
+        let nearest = x[7]
+            .split(' ')
+            .map(|ll| {
+                let (lx, ly) = at(x[0], ll);
+                (lx - px).hypot(ly - py)
+            })
+            .fold(f64::INFINITY, f64::min);
+        assert!(
+            nearest < 0.9,
+            "robot {} escaping at t = {} is {nearest:.3} m from its nearest LL",
+            x[1],
+            x[0]
+        );
+    }
+    assert!(escaping_steps > 0);
+}
