@@ -19,7 +19,7 @@ use crate::formation::{Change, Formation, Heard, Request};
 use crate::join::{formation_from_flags, join_fp};
 use crate::leader::{leader_cmd, path, LeaderState};
 use crate::perception::{is_free, objects, sightings, Object, ScanView, Sighting};
-use crate::rejoin::{Rebuilt, Rejoin};
+use crate::rejoin::{keep_up_factor, Rebuilt, Rejoin};
 use crate::round::{Answers, RoundId};
 use crate::scaling::min_scale;
 use crate::velocity::velocity;
@@ -223,6 +223,14 @@ impl Agent {
             farthest.map_or(0.0, |f| f.1),
             &self.cfg.params,
         );
+
+        // Outside a rejoin too, the FL does not leave a follower held up far behind.
+        if self.rejoin.since_s.is_none() {
+            let lag_max_m = farthest.map_or(0.0, |f| f.1);
+            self.speed_factor = self
+                .speed_factor
+                .min(keep_up_factor(lag_max_m, &self.cfg.params));
+        }
 
         self.remember_markers(inp.step, inp.markers);
         let seen = match self.own {

@@ -36,6 +36,26 @@ pub fn speed_factor(d_max_m: f64, p: &Params) -> f64 {
     1.0 - over * (1.0 - p.rejoin_min_speed)
 }
 
+/// A follower whose FP lies this far ahead of it, m, holds the FL back outside a rejoin too.
+pub const KEEP_UP_LAG_M: f64 = 0.4;
+/// The least fraction of the formation's speed it holds back to: the FL never stops for it
+/// (a follower trapped beside the path, `trap.toml`, gets out as its FP moves on; with the FL
+/// stopped it stayed in the trap).
+pub const KEEP_UP_MIN_SPEED: f64 = 0.25;
+
+/// The fraction of the formation's speed outside a rejoin, for the largest lag `lag_max_m`
+/// (how far a follower's FP lies ahead of it): 1 up to [`KEEP_UP_LAG_M`], then falling as
+/// [`speed_factor`] falls beyond `rejoin_m`, to [`KEEP_UP_MIN_SPEED`]. Not in the paper,
+/// whose FL does not wait: at speed, a follower held up in a taper lost sight of a leader
+/// that drove on.
+pub fn keep_up_factor(lag_max_m: f64, p: &Params) -> f64 {
+    if lag_max_m > KEEP_UP_LAG_M {
+        speed_factor(lag_max_m - KEEP_UP_LAG_M + p.rejoin_m, p).max(KEEP_UP_MIN_SPEED)
+    } else {
+        1.0
+    }
+}
+
 /// What a rebuild replaced, which decides what the formation waits for while it rejoins.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Rebuilt {
@@ -151,6 +171,19 @@ mod tests {
         let d = Params::default();
         assert!((speed_factor(0.10, &d) - 0.5).abs() < 1e-12);
         assert!(speed_factor(0.15, &d).abs() < 1e-12);
+    }
+
+    #[test]
+    fn outside_a_rejoin_a_follower_far_behind_slows_the_leader() {
+        let d = Params::default();
+        assert_eq!(keep_up_factor(0.0, &d), 1.0);
+        assert_eq!(keep_up_factor(0.4, &d), 1.0);
+        // 0.45 m: half way through the 0.1 m span, the FL at half speed; from 0.5 m at a
+        // quarter, never stopped.
+        assert!((keep_up_factor(0.45, &d) - 0.5).abs() < 1e-12);
+        assert_eq!(keep_up_factor(0.5, &d), 0.25);
+        assert_eq!(keep_up_factor(3.0, &d), 0.25);
+        assert_eq!(keep_up_factor(f64::NAN, &d), 1.0);
     }
 
     const FOLLOWER: Option<Rebuilt> = Some(Rebuilt::Follower);

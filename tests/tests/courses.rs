@@ -130,3 +130,26 @@ fn an_escape_stops_short_of_losing_the_leaders() {
     }
     assert!(escaping_steps > 0);
 }
+
+/// The FL slows for a follower held up far behind: in the funnel at 0.13 m/s the
+/// equilateral's follower moving to the back of the line is held up in the taper, and a
+/// leader driving on at full speed left it out of sight (broken). Slowed while that follower's
+/// FP lies more than 0.4 m ahead of it, the formation comes through whole.
+#[test]
+fn the_leader_slows_for_a_follower_held_up() {
+    let (r, _, _) = run_report(
+        "scenarios/funnel.toml",
+        "keep-up",
+        &[
+            "--set",
+            "formation.speed_mps=0.13",
+            "--set",
+            "formation.shape=equilateral",
+            "--seed",
+            "1",
+        ],
+    );
+    assert_eq!(r["completed"], true, "{r:#}");
+    assert_eq!(r["broken"], false, "{r:#}");
+    assert_eq!(r["collisions"], 0, "{r:#}");
+}
