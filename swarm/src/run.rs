@@ -4,13 +4,16 @@ use crate::launch::{self, LaunchError};
 use crate::metrics::Metrics;
 use crate::report::{report, RunFacts};
 use crate::svg::trajectory_svg;
+use iceoryx2::port::listener::Listener;
+use iceoryx2::port::subscriber::Subscriber;
+use iceoryx2::prelude::PortFactory;
 use indicatif::{ProgressBar, ProgressStyle};
 use shared_types::msg::agent_to_launcher::Status;
 use shared_types::msg::launcher_to_world::Control;
 use shared_types::msg::world_to_observers::Truth;
 use shared_types::process::{termination_requested, wait_failed};
 use shared_types::scenario::{Mode, Scenario};
-use shared_types::services::{create_node, OpenError, PortResult, Run};
+use shared_types::services::{create_node, OpenError, PortResult, PubSub, Run, Svc};
 use shared_types::shape::ShapeKind;
 use std::collections::VecDeque;
 use std::io::Write;
@@ -93,6 +96,8 @@ const STARTUP_LIMIT: Duration = Duration::from_secs(30);
 /// How long the launcher's last clean-up waits for one of its dead nodes that another process
 /// is cleaning up.
 pub const CLEANUP_WAIT: Duration = Duration::from_secs(2);
+/// How long the launcher waits for a hello before checking on world-sim again.
+const STARTUP_POLL: Duration = Duration::from_millis(10);
 /// How long the launcher waits on the truth event before checking on the processes.
 const POLL: Duration = Duration::from_millis(100);
 
@@ -111,7 +116,10 @@ pub fn run(s: &Scenario, opts: &RunOptions) -> Result<RunOutcome, RunError> {
     node.try_cleanup_dead_nodes();
     // Listening before subscribing: world-sim starts once the truth has its subscribers.
     let truth_event = run.truth_event(&node)?.listener_builder().create().port()?;
-    let truth = run.truth(&node)?.subscriber_builder().create().port()?;
+    let truth_service = run.truth(&node)?;
+    // Woken by the agents' hellos (every few ms until world-sim starts) while it waits for
+    // world-sim's truth publisher.
+    let hellos = run.cmd_event(&node)?.listener_builder().create().port()?;
     let statuses = (0..run.agents)
         .map(|i| run.status(&node, i)?.subscriber_builder().create().port())
         .collect::<Result<Vec<_>, _>>()?;
@@ -132,6 +140,8 @@ pub fn run(s: &Scenario, opts: &RunOptions) -> Result<RunOutcome, RunError> {
         .as_ref()
         .and_then(|p| launch::pin_this_thread(&p.launcher));
     let mut children = Children::start(s, opts, &scenario_path, cpu)?;
+    let truth = subscribe_to_truth(&truth_service, &hellos, &mut children)?;
+    drop(hellos);
     let mut metrics = Metrics::new(s);
     let bar = progress_bar(s, opts.progress);
     // Until the first step (a few seconds with hundreds of agents): say what it waits for.
@@ -156,6 +166,7 @@ pub fn run(s: &Scenario, opts: &RunOptions) -> Result<RunOutcome, RunError> {
         None
     };
     let mut crashed = None;
+    let (mut last_truth, mut warned_gap) = (None::<u64>, false);
     let ended_by: String = 'run: loop {
         if termination_requested() {
             break "interrupted".into();
@@ -199,6 +210,17 @@ pub fn run(s: &Scenario, opts: &RunOptions) -> Result<RunOutcome, RunError> {
                 }
                 metrics.record_added(r, t.t_s, pose);
             }
+            // Every step's truth comes, in order; one that did not is a fault of the run's
+            // transport (see subscribe_to_truth), said once rather than measured around.
+            if let Some(last) = last_truth.filter(|&l| t.step > l + 1 && !warned_gap) {
+                eprintln!(
+                    "swarm: the truth of steps {}..{} did not arrive: the report misses them",
+                    last + 1,
+                    t.step
+                );
+                warned_gap = true;
+            }
+            last_truth = Some(t.step);
             pending.push_back(Box::new(*t));
             seen_any = true;
         }
@@ -311,6 +333,28 @@ pub fn run(s: &Scenario, opts: &RunOptions) -> Result<RunOutcome, RunError> {
         report_path,
         svg_path,
     })
+}
+
+/// Subscribes to `world/truth` once world-sim publishes it (or it exited, or a stop was
+/// asked for, or [`STARTUP_LIMIT`] passed: the run's loop says so). A subscriber made before
+/// the publisher joins its side of the connection only when it next looks, and until then a
+/// full buffer does not hold world-sim back but loses the truth: under load the launcher lost
+/// hundreds of steps at the start, and with them the agents' first statuses (a run's report
+/// then depended on the machine's load). World-sim starts once this subscriber is there.
+fn subscribe_to_truth(
+    service: &PubSub<Truth>,
+    hellos: &Listener<Svc>,
+    children: &mut Children,
+) -> Result<Subscriber<Svc, Truth, ()>, RunError> {
+    let since = Instant::now();
+    while service.dynamic_config().number_of_publishers() == 0
+        && !termination_requested()
+        && children.exited().is_none()
+        && since.elapsed() < STARTUP_LIMIT
+    {
+        let _ = hellos.timed_wait(|_| {}, STARTUP_POLL);
+    }
+    Ok(service.subscriber_builder().create().port()?)
 }
 
 /// One line per robot of step `t`: the truth and what its agent reported.
