@@ -663,7 +663,8 @@ impl Agent {
             t_s,
             own.yaw,
             cmd.0,
-            (away, self.straying(seen)),
+            // Only an escape under way can end for straying.
+            (away, self.escape.active.is_some() && self.straying(seen)),
             objs,
             &path_open,
             resolution,

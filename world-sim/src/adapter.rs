@@ -107,7 +107,7 @@ pub fn sense(
 }
 
 /// A command as the world will drive it: finite, or nothing.
-fn sane(c: &Cmd) -> (f64, f64) {
+pub fn sane(c: &Cmd) -> (f64, f64) {
     if c.v_mps.is_finite() && c.omega_radps.is_finite() {
         (c.v_mps, c.omega_radps)
     } else {

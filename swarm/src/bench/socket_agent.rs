@@ -78,12 +78,12 @@ fn agent(s: &scenario::Scenario, me: usize, dir: &Path) -> Result<(), String> {
     let mut peers: Vec<UnixDatagram> = Vec::new();
     loop {
         let b = inbox.recv(LIMIT)?;
-        match wire::tag(&b) {
+        match wire::tag(b) {
             Some(Tag::End) => return Ok(()),
-            Some(Tag::Flags) => heard.extend(wire::decode::<Flags>(&b)),
-            Some(Tag::Bids) => bids.extend(wire::decode::<Bids>(&b)),
+            Some(Tag::Flags) => heard.extend(wire::decode::<Flags>(b)),
+            Some(Tag::Bids) => bids.extend(wire::decode::<Bids>(b)),
             Some(Tag::Step) => {
-                let Some(scan) = wire::decode_step(&b, &mut markers) else {
+                let Some(scan) = wire::decode_step(b, &mut markers) else {
                     continue;
                 };
                 if peers.is_empty() {

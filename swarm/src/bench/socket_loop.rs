@@ -19,7 +19,7 @@ use std::path::Path;
 use std::time::{Duration, Instant};
 use tracker_emulator::adapter::fill_markers;
 use tracker_emulator::camera::Camera;
-use world_sim::adapter::{sense, world_params};
+use world_sim::adapter::{sane, sense, world_params};
 use world_sim::world::{step, World};
 
 /// How long the world waits for an agent's hello or command.
@@ -83,10 +83,7 @@ pub fn measure(
             let b = inbox
                 .recv(LIMIT)
                 .map_err(|e| format!("agents' hellos: {e}"))?;
-            if let Some(c) = (wire::tag(&b) == Some(Tag::Cmd))
-                .then(|| wire::decode::<Cmd>(&b))
-                .flatten()
-            {
+            if let Some(c) = wire::decode_tagged::<Cmd>(b, Tag::Cmd) {
                 if c.step == READY_STEP && (c.robot as usize) < n {
                     ready[c.robot as usize] = true;
                 }
@@ -116,6 +113,7 @@ fn run_steps(
     let mut camera = Camera::new(s.tracker.clone(), s.seed);
     let mut scan_buf = vec![f32::INFINITY; laser.beams];
     let mut cmds = vec![(0.0, 0.0); n];
+    let mut answered = vec![false; n];
     let mut markers = Box::<Markers>::default();
     let mut out = Vec::with_capacity(wire::MAX_DATAGRAM);
     let mut ns = Vec::with_capacity(steps);
@@ -144,23 +142,20 @@ fn run_steps(
                 return Err(format!("agent {i} is gone"));
             }
         }
-        let mut answered = vec![false; n];
+        answered.fill(false);
         let mut left = n;
         while left > 0 {
             let b = inbox
                 .recv(LIMIT)
                 .map_err(|e| format!("step {k}'s commands: {e}"))?;
-            let Some(c) = (wire::tag(&b) == Some(Tag::Cmd))
-                .then(|| wire::decode::<Cmd>(&b))
-                .flatten()
-            else {
+            let Some(c) = wire::decode_tagged::<Cmd>(b, Tag::Cmd) else {
                 continue;
             };
             let i = c.robot as usize;
             if c.step == k && i < n && !answered[i] {
                 answered[i] = true;
                 left -= 1;
-                cmds[i] = (c.v_mps, c.omega_radps);
+                cmds[i] = sane(&c);
             }
         }
         ns.push(t0.elapsed().as_nanos() as u64);

@@ -84,12 +84,19 @@ pub fn decode<T: Plain>(b: &[u8]) -> Option<T> {
     read(b.get(HEAD..)?)
 }
 
+/// The payload of datagram `b` as a T, if `b` is tagged `tag`.
+pub fn decode_tagged<T: Plain>(b: &[u8], tag_: Tag) -> Option<T> {
+    (tag(b) == Some(tag_)).then(|| decode(b)).flatten()
+}
+
+/// The bytes of [`Markers`] before its markers.
+const MARKERS_HEAD: usize = size_of::<Markers>() - size_of::<[Marker; shared_types::MAX_ROBOTS]>();
+
 /// A step's datagram: the scan and the first `m.count` markers (the rest of the message,
 /// sized for the largest swarm, is not sent).
 pub fn encode_step(scan: &Scan, m: &Markers, out: &mut Vec<u8>) {
     encode(Tag::Step, scan, out);
-    let head = size_of::<Markers>() - size_of::<[Marker; shared_types::MAX_ROBOTS]>();
-    let used = head + size_of::<Marker>() * (m.count as usize).min(m.markers.len());
+    let used = MARKERS_HEAD + size_of::<Marker>() * (m.count as usize).min(m.markers.len());
     out.extend_from_slice(&bytes(m)[..used]);
 }
 
@@ -98,14 +105,13 @@ pub fn decode_step(b: &[u8], m: &mut Markers) -> Option<Scan> {
     let scan = decode::<Scan>(b)?;
     let rest = &b[HEAD + size_of::<Scan>()..];
     // The markers' header, then each marker sent.
-    let head = size_of::<Markers>() - size_of::<[Marker; shared_types::MAX_ROBOTS]>();
-    if rest.len() < head {
+    if rest.len() < MARKERS_HEAD {
         return None;
     }
     let take = rest.len().min(size_of::<Markers>());
     // SAFETY: `Plain`: any bytes are Markers; at most its size is written.
     unsafe { std::ptr::copy_nonoverlapping(rest.as_ptr(), (m as *mut Markers).cast(), take) };
-    let sent = (rest.len().saturating_sub(head)) / size_of::<Marker>();
+    let sent = (rest.len() - MARKERS_HEAD) / size_of::<Marker>();
     m.count = m.count.min(sent as u32);
     Some(scan)
 }
@@ -179,15 +185,17 @@ impl Inbox {
         }
     }
 
-    /// The next datagram, waiting at most `limit` (or until SIGINT/SIGTERM).
-    pub fn recv(&mut self, limit: Duration) -> Result<Vec<u8>, String> {
+    /// The next datagram, waiting at most `limit` (or until SIGINT/SIGTERM); in this inbox's
+    /// buffer, not a copy of its own.
+    pub fn recv(&mut self, limit: Duration) -> Result<&[u8], String> {
         let until = Instant::now() + limit;
         loop {
             if let Some(b) = self.backlog.pop_front() {
-                return Ok(b);
+                self.buf[..b.len()].copy_from_slice(&b);
+                return Ok(&self.buf[..b.len()]);
             }
             match self.sock.recv(&mut self.buf) {
-                Ok(n) => return Ok(self.buf[..n].to_vec()),
+                Ok(n) => return Ok(&self.buf[..n]),
                 Err(e) if e.kind() == ErrorKind::WouldBlock => {
                     if termination_requested() {
                         return Err("interrupted".into());
