@@ -25,6 +25,7 @@ fn inputs<'a>(
         markers,
         bids,
         flags,
+        departed: &[],
     }
 }
 

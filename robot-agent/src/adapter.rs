@@ -20,7 +20,7 @@ use shared_types::msg::world_to_agent::Scan;
 use shared_types::msg::{world_waits_for_commands, READY_STEP};
 use shared_types::process::{termination_requested, wait_failed, ChildArgs};
 use shared_types::scenario::Mode;
-use shared_types::services::{create_agent_node, OpenError, PortResult, Run};
+use shared_types::services::{create_agent_node, flag_senders, OpenError, PortResult, Run};
 use std::collections::VecDeque;
 use std::time::Duration;
 
@@ -59,13 +59,17 @@ pub fn run(args: &ChildArgs) -> Result<(), OpenError> {
         .map(|g| run.bids(&node, g)?.subscriber_builder().create().port())
         .collect::<Result<Vec<_>, _>>()?;
     let (turns, my_turn) = (run.flag_turns() as u64, run.flag_turn_of(me) as u64);
-    let flags_pub = run
-        .flags(&node, run.flag_service_of(me))?
+    let flags_services = (0..run.flag_services())
+        .map(|t| run.flags(&node, t))
+        .collect::<Result<Vec<_>, _>>()?;
+    let flags_pub = flags_services[run.flag_service_of(me)]
         .publisher_builder()
+        .name(&Run::flags_publisher_name(me))
         .create()
         .port()?;
-    let flags_subs = (0..run.flag_services())
-        .map(|t| run.flags(&node, t)?.subscriber_builder().create().port())
+    let flags_subs = flags_services
+        .iter()
+        .map(|f| f.subscriber_builder().create().port())
         .collect::<Result<Vec<_>, _>>()?;
     let status_pub = run.status(&node, me)?.publisher_builder().create().port()?;
 
@@ -84,6 +88,7 @@ pub fn run(args: &ChildArgs) -> Result<(), OpenError> {
     let mut bids: Vec<Bids> = Vec::new();
     let mut last_step: Option<u64> = None;
     let mut inbox = FlagInbox::new(run.agents, FLAG_WINDOW_STEPS);
+    let (mut departed, mut present) = (Vec::<usize>::new(), Vec::<usize>::new());
 
     loop {
         if termination_requested() {
@@ -182,6 +187,21 @@ pub fn run(args: &ChildArgs) -> Result<(), OpenError> {
         // 4,000 of them to look through each step of a 256-robot election.)
         let from = agent.formation().round_id();
         bids.retain(|b| (b.epoch, b.round) >= (from.epoch, from.round));
+        // A member silent past the heartbeat: is its agent still on its flags service?
+        let suspects = agent.suspects(k);
+        if !suspects.is_empty() {
+            present.clear();
+            let mut services: Vec<usize> =
+                suspects.iter().map(|&r| run.flag_service_of(r)).collect();
+            services.sort_unstable();
+            services.dedup();
+            services
+                .into_iter()
+                .for_each(|f| flag_senders(&flags_services[f], &mut present));
+            departed.extend(suspects.iter().filter(|r| !present.contains(r)));
+            departed.sort_unstable();
+            departed.dedup();
+        }
         let inputs = Inputs {
             step: k,
             t_s: s.t_s,
@@ -189,6 +209,7 @@ pub fn run(args: &ChildArgs) -> Result<(), OpenError> {
             markers: marker_poses,
             bids: &bids,
             flags: inbox.heard(k),
+            departed: &departed,
         };
         let out = agent.step(&inputs);
         if let Some(b) = out.bids {

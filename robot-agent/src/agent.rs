@@ -50,6 +50,10 @@ pub struct Inputs<'a> {
     pub bids: &'a [Bids],
     /// Flags heard over the last few steps; the newest of each robot counts.
     pub flags: &'a [Flags],
+    /// Robots whose agents are known to have ended, ascending: their flags publisher has
+    /// left its service (iceoryx2 found the process dead). Read only for members silent past
+    /// the heartbeat ([`Agent::suspects`]); in lockstep not at all.
+    pub departed: &'a [usize],
 }
 
 /// What the robot sends after step `step`.
@@ -303,7 +307,7 @@ impl Agent {
         if self.formation.evaluating() {
             flags.bits |= FLAG_EVALUATING;
         }
-        if let Some(r) = self.failed_member(inp.step) {
+        if let Some(r) = self.failed_member(inp.step, inp.departed) {
             flags.bits |= FLAG_REBUILD;
             flags.rebuild_from_fp = r.from_fp as u32;
             flags.rebuild_robot = r.robot as u16;
@@ -359,22 +363,21 @@ impl Agent {
     /// failed during a rebuild), from the first FP still open. Every agent hears every
     /// heartbeat, so a failed robot with no followers (at the last FP) is noticed too; of
     /// several, the one at the first FP goes first.
-    fn failed_member(&self, step: u64) -> Option<Request> {
+    /// In realtime a silent member has failed only if its agent is known to have ended
+    /// (`departed`) or it has been silent for `silence_limit_steps`: a live agent the machine
+    /// holds back is not dropped from the formation.
+    fn failed_member(&self, step: u64, departed: &[usize]) -> Option<Request> {
         let f = &self.formation;
         let a = &f.current;
-        let silent = |r: usize| {
-            r != self.cfg.robot
-                && self.heard_at.get(r).copied().unwrap_or(0) + self.cfg.heartbeat_loss_steps < step
+        let failed = |r: usize| {
+            self.silent_for(r, step, self.cfg.silence_limit_steps)
+                || (self.silent_for(r, step, self.cfg.heartbeat_loss_steps)
+                    && departed.binary_search(&r).is_ok())
         };
         let first_open = a.robot_of_fp.iter().position(Option::is_none).unwrap_or(0);
-        let members: Vec<usize> = if f.members.is_empty() {
-            a.robot_of_fp.iter().flatten().copied().collect()
-        } else {
-            f.members.clone()
-        };
-        members
+        self.members()
             .into_iter()
-            .filter(|&r| silent(r))
+            .filter(|&r| failed(r))
             .map(|r| Request {
                 from_fp: a.fp_of(r).unwrap_or(first_open),
                 robot: r,
@@ -382,6 +385,40 @@ impl Agent {
                 epoch: f.epoch,
             })
             .min()
+    }
+
+    /// Members silent past the heartbeat but not yet for `silence_limit_steps` at `step`,
+    /// ascending: those whose agent the adapter is to look for ([`Inputs::departed`]). None in
+    /// lockstep.
+    pub fn suspects(&self, step: u64) -> Vec<usize> {
+        if self.cfg.silence_limit_steps <= self.cfg.heartbeat_loss_steps {
+            return vec![];
+        }
+        let mut s: Vec<usize> = self
+            .members()
+            .into_iter()
+            .filter(|&r| {
+                self.silent_for(r, step, self.cfg.heartbeat_loss_steps)
+                    && !self.silent_for(r, step, self.cfg.silence_limit_steps)
+            })
+            .collect();
+        s.sort_unstable();
+        s
+    }
+
+    /// Whether robot `r` (not this one) has not been heard for more than `steps` at `step`.
+    fn silent_for(&self, r: usize, step: u64, steps: u64) -> bool {
+        r != self.cfg.robot && self.heard_at.get(r).copied().unwrap_or(0) + steps < step
+    }
+
+    /// The formation's members: those of the last rebuild, else those of the assignment.
+    fn members(&self) -> Vec<usize> {
+        let f = &self.formation;
+        if f.members.is_empty() {
+            f.current.robot_of_fp.iter().flatten().copied().collect()
+        } else {
+            f.members.clone()
+        }
     }
 
     /// A newcomer that holds the formation asks to join it from its nearest neighbour's FP.

@@ -30,18 +30,24 @@ pub struct AgentConfig {
     pub shapes: Vec<ShapeKind>,
     pub speed_mps: f64,
     /// Steps an assignment round waits at most for every answer: 1 in lockstep (every answer
-    /// of a step is delivered before the next); in realtime as long as a member may stay
-    /// silent before it counts as failed (an agent that lags that far is taken for failed
-    /// anyway), so that an agent the machine keeps waiting does not miss the round.
+    /// of a step is delivered before the next); in realtime as long as a live member may stay
+    /// silent ([`AgentConfig::silence_limit_steps`]: one that lags that far is taken for
+    /// failed anyway), so that an agent the machine keeps waiting does not miss the round.
     pub round_timeout_steps: u64,
     /// Angle between laser beams, rad: the step of the escape search.
     pub beam_resolution_rad: f64,
     /// A member whose flags have not been heard for this many steps has failed: 25 (0.5 s at
-    /// 50 Hz) in lockstep; 40 (0.8 s) in realtime, where with hundreds of agent processes on
-    /// a few cores an agent can fall half a second behind without having failed (at 256 it
-    /// did, and they took each other for failed). Either way within the 1 s a rebuild must
-    /// start by.
+    /// 50 Hz) in lockstep; 40 (0.8 s) in realtime if its agent is known to have ended (see
+    /// `silence_limit_steps`). Either way within the 1 s a rebuild must start by.
     pub heartbeat_loss_steps: u64,
+    /// In realtime, a member silent for `heartbeat_loss_steps` has failed only once its agent
+    /// is known to have ended (its flags publisher left, `Inputs::departed`), or once it has
+    /// been silent this long: `step_deadline_s` (5 s), when world-sim stops its robot. With
+    /// hundreds of agent processes on a few cores a live agent falls a second or more behind
+    /// (at 256 agents and 50 Hz they took each other for failed, by the dozen, and the
+    /// formation was never assigned). In lockstep, where a live agent is never silent, the
+    /// same as `heartbeat_loss_steps`.
+    pub silence_limit_steps: u64,
 }
 
 impl AgentConfig {
@@ -49,6 +55,12 @@ impl AgentConfig {
         let heartbeat_loss_steps = match s.mode {
             Mode::Lockstep => 25,
             Mode::Realtime => 40,
+        };
+        let silence_limit_steps = match s.mode {
+            Mode::Lockstep => heartbeat_loss_steps,
+            Mode::Realtime => {
+                ((s.step_deadline_s / s.dt_s).ceil() as u64).max(heartbeat_loss_steps)
+            }
         };
         Self {
             robot,
@@ -67,9 +79,10 @@ impl AgentConfig {
             speed_mps: s.formation.speed_mps,
             round_timeout_steps: match s.mode {
                 Mode::Lockstep => 1,
-                Mode::Realtime => heartbeat_loss_steps,
+                Mode::Realtime => silence_limit_steps,
             },
             heartbeat_loss_steps,
+            silence_limit_steps,
         }
     }
 

@@ -11,7 +11,10 @@ use crate::msg::world_to_observers::Truth;
 use core::fmt;
 use iceoryx2::config::Config;
 use iceoryx2::node::{Node, NodeBuilder};
-use iceoryx2::prelude::{ipc, LogLevel, NodeName, Path, SemanticString, ServiceName, ZeroCopySend};
+use iceoryx2::prelude::{
+    ipc, CallbackProgression, LogLevel, NodeName, Path, PortFactory, PortName, SemanticString,
+    ServiceName, ZeroCopySend,
+};
 use iceoryx2::service::port_factory::{event, publish_subscribe};
 
 /// The iceoryx2 service flavour of every process: inter-process, shared memory.
@@ -362,6 +365,12 @@ impl Run {
         )
     }
 
+    /// Robot `robot`'s flags publisher's name, `agent-<robot>`: by it an agent tells which
+    /// robots' agents are still on a flags service ([`flag_senders`]).
+    pub fn flags_publisher_name(robot: usize) -> PortName {
+        PortName::new(&format!("agent-{robot}")).expect("a short ASCII name is a port name")
+    }
+
     /// `world/control`: the launcher tells world-sim that the events of a step are done (it
     /// notifies on `world/cmd`).
     pub fn control(&self, node: &Node<Svc>) -> Result<PubSub<Control>, OpenError> {
@@ -379,6 +388,24 @@ impl Run {
             true,
         )
     }
+}
+
+/// The robots whose flags publishers are on `service` now, appended to `into`. iceoryx2
+/// removes a dead process's ports from a service once its node is cleaned up (the launcher
+/// does it at once in realtime, after it kills an agent or one exits): a robot missing here
+/// that was heard before has no agent any more.
+pub fn flag_senders(service: &PubSub<Flags>, into: &mut Vec<usize>) {
+    service.dynamic_config().list_publishers(|p| {
+        if let Some(r) = p
+            .publisher_name
+            .as_str()
+            .strip_prefix("agent-")
+            .and_then(|n| n.parse().ok())
+        {
+            into.push(r);
+        }
+        CallbackProgression::Continue
+    });
 }
 
 #[cfg(test)]

@@ -173,10 +173,12 @@ pub fn run(s: &Scenario, opts: &RunOptions) -> Result<RunOutcome, RunError> {
         }
         // An agent that dies on its own is a robot that failed: the run goes on (world-sim
         // stops the robot at its deadline, the others rebuild). Any other process ends it.
+        let mut agents_ended = false;
         while let Some(r) = children.exited_agent() {
             let (robot, how) = r;
             let t_s = metrics.sim_time_s;
             metrics.record_failure(robot, t_s, &format!("its agent exited ({how})"));
+            agents_ended = true;
         }
         let exited = children.exited();
         if wait_failed(truth_event.timed_wait(|_| {}, POLL)) {
@@ -197,6 +199,7 @@ pub fn run(s: &Scenario, opts: &RunOptions) -> Result<RunOutcome, RunError> {
                     children.kill_agent(r);
                     metrics.record_failure(r, t.t_s, "killed");
                 }
+                agents_ended = true;
                 let _ = control.send_copy(Control { step: t.step });
                 let _ = control_wake.notify();
             }
@@ -223,6 +226,13 @@ pub fn run(s: &Scenario, opts: &RunOptions) -> Result<RunOutcome, RunError> {
             last_truth = Some(t.step);
             pending.push_back(Box::new(*t));
             seen_any = true;
+        }
+        // In realtime an agent takes a silent member for failed at the heartbeat only once
+        // its agent's ports are gone (a live one the machine holds back stays a member):
+        // iceoryx2 removes a dead node's ports when a process cleans it up, so do it now.
+        // In lockstep the silence alone decides, in steps, and nothing here may change a run.
+        if agents_ended && s.mode == Mode::Realtime {
+            node.try_cleanup_dead_nodes();
         }
         for (i, sub) in statuses.iter().enumerate() {
             while let Ok(Some(st)) = sub.receive() {

@@ -184,3 +184,13 @@ pub fn processes_with(needle: &str) -> Vec<(u32, String)> {
     }
     out
 }
+
+/// The events of kind `kind` in a report, in order.
+pub fn events<'a>(report: &'a Value, kind: &str) -> Vec<&'a Value> {
+    report["events"]
+        .as_array()
+        .expect("events")
+        .iter()
+        .filter(|e| e["kind"] == kind)
+        .collect()
+}

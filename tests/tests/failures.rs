@@ -3,7 +3,7 @@
 //! adds a robot, which joins by a rebuild; nothing of the run is left behind.
 
 use serde_json::Value;
-use swarm_tests::{leftovers, processes_with, run_report};
+use swarm_tests::{events, leftovers, processes_with, run_report};
 
 /// Runs, checks that no process or iceoryx2 resource of the run is left, returns the report
 /// and the output directory.
@@ -18,15 +18,6 @@ fn run_clean(scenario: &str, tag: &str, extra: &[&str]) -> (Value, std::path::Pa
         "{tag}: iceoryx2 resources are left"
     );
     (r, out)
-}
-
-fn events<'a>(r: &'a Value, kind: &str) -> Vec<&'a Value> {
-    r["events"]
-        .as_array()
-        .expect("events")
-        .iter()
-        .filter(|e| e["kind"] == kind)
-        .collect()
 }
 
 /// The robots of the last assignment the report saw.

@@ -43,6 +43,18 @@ fn step_all(
     bids: &mut Vec<Bids>,
     flags: &mut Vec<Flags>,
 ) -> Vec<Outputs> {
+    step_all_with(agents, k, markers, bids, flags, &[])
+}
+
+/// [`step_all`], the agents of the robots `departed` known to have ended.
+fn step_all_with(
+    agents: &mut [Agent],
+    k: u64,
+    markers: &[Option<Pose>],
+    bids: &mut Vec<Bids>,
+    flags: &mut Vec<Flags>,
+    departed: &[usize],
+) -> Vec<Outputs> {
     let heard_bids = bids.clone();
     let heard_flags = flags.clone();
     let outs: Vec<Outputs> = agents
@@ -55,6 +67,7 @@ fn step_all(
                 markers,
                 bids: &heard_bids,
                 flags: &heard_flags,
+                departed,
             })
         })
         .collect();
@@ -225,7 +238,7 @@ proptest! {
         }
         let flags = vec![Flags { step: 0, robot: 1, bits: FLAG_LEADER, heading_rad: heading, speed_mps: speed, ..Flags::default() }];
         for k in 0..steps {
-            let out = a.step(&Inputs { step: k, t_s: 0.0, scan, markers: &markers, bids: &bids, flags: &flags });
+            let out = a.step(&Inputs { step: k, t_s: 0.0, scan, markers: &markers, bids: &bids, flags: &flags, departed: &[] });
             prop_assert!(out.v_mps.is_finite() && out.omega_radps.is_finite());
             let (l, r) = (out.v_mps - out.omega_radps * half_base, out.v_mps + out.omega_radps * half_base);
             prop_assert!(l.abs() <= limit + 1e-9 && r.abs() <= limit + 1e-9, "wheels {l} {r}");
@@ -272,7 +285,7 @@ proptest! {
                     continue;
                 }
                 let heard: Vec<Bids> = sent.iter().filter(|(at, _)| at[i] <= k).map(|(_, b)| *b).collect();
-                let out = a.step(&Inputs { step: k, t_s: k as f64 * 0.02, scan: scan(), markers: &markers, bids: &heard, flags: &flags });
+                let out = a.step(&Inputs { step: k, t_s: k as f64 * 0.02, scan: scan(), markers: &markers, bids: &heard, flags: &flags, departed: &[] });
                 if let Some(b) = out.bids {
                     let at = (0..n).map(|j| k + 1 + delays[((i * n + j) * 200) + k as usize]).collect();
                     sent.push((at, b));
@@ -310,6 +323,7 @@ fn no_obstacle_is_flagged_before_the_first_camera_frame() {
             markers,
             bids: &[],
             flags: &[],
+            departed: &[],
         };
         a.step(&inputs).flags.bits & (FLAG_OBSTACLE_IN_SCAN | FLAG_OBSTACLE_IN_AVOID)
     };
@@ -322,4 +336,67 @@ fn no_obstacle_is_flagged_before_the_first_camera_frame() {
     // Its own marker, and nobody where the return is: an obstacle.
     let markers: Vec<Option<Pose>> = s.robots.iter().map(|r| Some(r.pose())).collect();
     assert_ne!(step(&mut a, 1, &markers) & FLAG_OBSTACLE_IN_SCAN, 0);
+}
+
+/// Robot 2 of three goes silent once they are assigned; the step at which robot 0 first asks
+/// for a rebuild from robot 2's FP, with `departed` as given from `gone_at` on, if it does
+/// within `steps`.
+fn rebuild_asked_at(s: &Scenario, gone_at: Option<u64>, steps: u64) -> Option<u64> {
+    let mut agents: Vec<Agent> = (0..3)
+        .map(|i| Agent::new(AgentConfig::from_scenario(s, i)))
+        .collect();
+    let markers: Vec<Option<Pose>> = s.robots.iter().map(|r| Some(r.pose())).collect();
+    let (mut bids, mut flags) = (vec![], vec![]);
+    for k in 0..6 {
+        step_all(&mut agents, k, &markers, &mut bids, &mut flags);
+    }
+    assert_eq!(agents[0].assignment().phase, Phase::Done);
+    let alive = &mut agents[..2];
+    for k in 6..6 + steps {
+        let departed: &[usize] = if gone_at.is_some_and(|g| k >= g) {
+            &[2]
+        } else {
+            &[]
+        };
+        let outs = step_all_with(alive, k, &markers, &mut bids, &mut flags, departed);
+        if s.mode == shared_types::scenario::Mode::Realtime {
+            // Past the heartbeat robot 2 is a suspect, for the adapter to look for.
+            let expected = if k > 5 + 40 && k <= 5 + 250 {
+                vec![2]
+            } else {
+                vec![]
+            };
+            assert_eq!(alive[0].suspects(k), expected, "step {k}");
+        }
+        if outs[0].flags.bits & FLAG_REBUILD != 0 {
+            assert_eq!(outs[0].flags.rebuild_robot, 2);
+            return Some(k);
+        }
+    }
+    None
+}
+
+#[test]
+fn in_realtime_a_silent_member_has_failed_once_its_agent_is_gone_or_after_the_deadline() {
+    let realtime = parse(SCENARIO, &["mode=realtime".into()]).unwrap();
+    let cfg = AgentConfig::from_scenario(&realtime, 0);
+    assert_eq!(
+        (cfg.heartbeat_loss_steps, cfg.silence_limit_steps),
+        (40, 250)
+    );
+    // Robot 2 last heard at step 5: silent past the heartbeat (40 steps) from step 46.
+    // Its agent known gone at step 20: taken for failed at the heartbeat.
+    assert_eq!(rebuild_asked_at(&realtime, Some(20), 300), Some(46));
+    // Known gone only later: at once.
+    assert_eq!(rebuild_asked_at(&realtime, Some(100), 300), Some(100));
+    // Never known gone (a live agent the machine holds back, or a hung one): at the deadline,
+    // 5 s, when world-sim stops its robot.
+    assert_eq!(rebuild_asked_at(&realtime, None, 300), Some(256));
+    // Lockstep: the silence alone, 25 steps; `departed` is not read.
+    let lockstep = scenario();
+    assert_eq!(
+        AgentConfig::from_scenario(&lockstep, 0).silence_limit_steps,
+        25
+    );
+    assert_eq!(rebuild_asked_at(&lockstep, None, 100), Some(31));
 }

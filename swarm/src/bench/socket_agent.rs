@@ -104,6 +104,8 @@ fn agent(s: &scenario::Scenario, me: usize, dir: &Path) -> Result<(), String> {
                     markers: &frame.poses,
                     bids: &bids,
                     flags: flags.heard(k),
+                    // As in lockstep, a silent agent is taken for failed by its silence alone.
+                    departed: &[],
                 };
                 let o = agent.step(&inputs);
                 // An agent hears its own bids and flags too, as a subscriber of the services
