@@ -34,8 +34,9 @@ pub const FLAG_GROUP: usize = 32;
 pub const FLAG_SERVICE_SIZE: usize = 16;
 /// Most agents on one bids service (see [`Run::bids`]).
 pub const BID_GROUP: usize = 16;
-/// Connections of departed publishers a subscriber drains (at least its borrowed samples).
-const EXPIRED_CONNECTIONS: usize = 8;
+/// Connections of departed publishers a subscriber drains (at least its borrowed samples,
+/// 2, which ours never keep across a receive).
+const EXPIRED_CONNECTIONS: usize = 2;
 /// The largest event id of our events: they all notify with the default, 0.
 const EVENT_ID_MAX: usize = 1;
 /// Steps between two wake-ups of the launcher: it takes in every step's truth, but a wake-up
@@ -113,8 +114,10 @@ pub fn config() -> Config {
         }
     }
     // A subscriber keeps this many connections of departed publishers to drain them (iceoryx2:
-    // 128, about 3.5 KB each and a subscriber: 450 KB; an agent has 4 to 11 subscribers).
-    // Publishers depart here when an agent fails; a few at once at most.
+    // 128, about 3.6 KB each on the heap beside each active one: 450 KB a subscriber; at 256
+    // agents an agent has 34 subscribers, and 8 each were 0.65 MB of its memory more than 2).
+    // Publishers depart here when an agent fails; should more than 2 of one service depart
+    // with samples unread, those of the last to depart are dropped: a failed robot's last flags.
     config
         .defaults
         .publish_subscribe

@@ -76,6 +76,9 @@ impl From<LaunchError> for RunError {
 pub struct RunOutcome {
     /// Each process's peak resident memory (VmHWM) at the end of the run: (name, bytes).
     pub peak_rss: Vec<(String, u64)>,
+    /// Each process's proportional set size at the end of the run (Pss: its resident pages,
+    /// those it shares with N processes counted 1/N): what it costs the machine. (name, bytes)
+    pub pss: Vec<(String, u64)>,
     /// A process of the run that stopped on its own (not one the launcher killed), and how.
     pub crashed: Option<String>,
     pub report: serde_json::Value,
@@ -302,7 +305,8 @@ pub fn run(s: &Scenario, opts: &RunOptions) -> Result<RunOutcome, RunError> {
             )));
         }
     };
-    let peak_rss = children.peak_rss();
+    let peak_rss = children.memory("status", "VmHWM:");
+    let pss = children.memory("smaps_rollup", "Pss:");
     children.stop();
     bar.finish_and_clear();
     drop(statuses);
@@ -338,6 +342,7 @@ pub fn run(s: &Scenario, opts: &RunOptions) -> Result<RunOutcome, RunError> {
         .map_err(|e| RunError::Io(format!("cannot write {}: {e}", svg_path.display())))?;
     Ok(RunOutcome {
         peak_rss,
+        pss,
         crashed,
         report: rep,
         report_path,
@@ -496,15 +501,16 @@ impl Children {
         }
     }
 
-    /// Each running process's peak resident memory, from /proc (Linux), bytes.
-    fn peak_rss(&self) -> Vec<(String, u64)> {
+    /// Each running process's memory, from /proc (Linux), bytes: `key` of its `file`, e.g.
+    /// `VmHWM:` of `status` (peak resident memory).
+    fn memory(&self, file: &str, key: &str) -> Vec<(String, u64)> {
         self.procs
             .iter()
             .filter_map(|(n, c)| {
-                let status = std::fs::read_to_string(format!("/proc/{}/status", c.id())).ok()?;
-                let kb: u64 = status
+                let text = std::fs::read_to_string(format!("/proc/{}/{file}", c.id())).ok()?;
+                let kb: u64 = text
                     .lines()
-                    .find(|l| l.starts_with("VmHWM:"))?
+                    .find(|l| l.starts_with(key))?
                     .split_whitespace()
                     .nth(1)?
                     .parse()

@@ -57,6 +57,12 @@ fn bench_writes_every_transport_and_loop_figure() {
     assert_eq!(l["agents"], 3);
     assert!(l["realtime_factor"].as_f64().unwrap() > 0.0);
     assert!(l["agent_rss_bytes"].as_u64().unwrap() > 1_000_000, "{l}");
+    // Its share of the machine: no more than its resident memory, at its peak.
+    let pss = l["agent_pss_bytes"].as_u64().unwrap();
+    assert!(
+        pss > 0 && pss <= l["agent_rss_bytes"].as_u64().unwrap(),
+        "{l}"
+    );
     let s = &l["sense_to_act_ns"];
     assert!(0 < s["p50"].as_u64().unwrap() && s["p50"].as_u64() <= s["p99"].as_u64());
     // The same loop over sockets (the bench fails if its robots did not drive).

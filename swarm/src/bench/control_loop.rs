@@ -20,6 +20,9 @@ pub struct LoopResult {
     pub realtime_factor: f64,
     /// The largest peak resident memory of an agent process, bytes.
     pub agent_rss_bytes: u64,
+    /// The largest proportional set size of an agent process at the end, bytes: with the
+    /// binary's, the libraries' and the shared memory's pages shared among the agents.
+    pub agent_pss_bytes: u64,
     pub steps: usize,
 }
 
@@ -89,13 +92,17 @@ pub fn measure(
     // The first steps include the agents' start-up (the election); leave them out.
     let mut steady: Vec<u64> = ns.split_off(ns.len().min(50));
     let sense_to_act = Percentiles::of(&mut steady);
-    let agent_rss_bytes = outcome
-        .peak_rss
-        .iter()
-        .filter(|(name, _)| name.starts_with("robot-agent"))
-        .map(|(_, b)| *b)
-        .max()
-        .unwrap_or(0);
+    let largest_agent = |of: &[(String, u64)]| {
+        of.iter()
+            .filter(|(name, _)| name.starts_with("robot-agent"))
+            .map(|(_, b)| *b)
+            .max()
+            .unwrap_or(0)
+    };
+    let (agent_rss_bytes, agent_pss_bytes) = (
+        largest_agent(&outcome.peak_rss),
+        largest_agent(&outcome.pss),
+    );
     // The same loop over sockets, as many steps (the agents read the scenario from a file).
     let scenario_path = dir.join("scenario.toml");
     std::fs::write(&scenario_path, open_field(n, duration_s, 0.02, "lockstep"))
@@ -118,6 +125,7 @@ pub fn measure(
         unix_datagram,
         realtime_factor,
         agent_rss_bytes,
+        agent_pss_bytes,
         steps,
     })
 }

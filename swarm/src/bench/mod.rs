@@ -94,6 +94,7 @@ pub fn bench(plan: &BenchPlan, say: &dyn Fn(&str)) -> Result<Value, String> {
             "unix_datagram_sense_to_act_ns": {"p50": r.unix_datagram.p50, "p99": r.unix_datagram.p99},
             "realtime_factor": (r.realtime_factor * 10.0).round() / 10.0,
             "agent_rss_bytes": r.agent_rss_bytes,
+            "agent_pss_bytes": r.agent_pss_bytes,
         }));
     }
     let mut realtime = vec![];
@@ -158,19 +159,20 @@ pub fn table(doc: &Value) -> String {
         ));
     }
     out.push(
-        "control loop       sense-to-act us (p50 / p99)   unix datagram (p50 / p99)   x real time   agent RSS"
+        "control loop       sense-to-act us (p50 / p99)   unix datagram (p50 / p99)   x real time   agent RSS (PSS)"
             .into(),
     );
     for l in doc["loop"].as_array().into_iter().flatten() {
         out.push(format!(
-            "  {:>3} agents       {:>8} / {:<8}             {:>8} / {:<8}      {:>8}   {:>6.1} MB",
+            "  {:>3} agents       {:>8} / {:<8}             {:>8} / {:<8}      {:>8}   {:>6.1} MB ({:.1})",
             l["agents"].as_u64().unwrap_or(0),
             us(&l["sense_to_act_ns"]["p50"]),
             us(&l["sense_to_act_ns"]["p99"]),
             us(&l["unix_datagram_sense_to_act_ns"]["p50"]),
             us(&l["unix_datagram_sense_to_act_ns"]["p99"]),
             l["realtime_factor"],
-            l["agent_rss_bytes"].as_f64().unwrap_or(0.0) / 1e6
+            l["agent_rss_bytes"].as_f64().unwrap_or(0.0) / 1e6,
+            l["agent_pss_bytes"].as_f64().unwrap_or(0.0) / 1e6
         ));
     }
     let realtime = doc["realtime"].as_array().into_iter().flatten();
