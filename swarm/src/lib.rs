@@ -3,6 +3,7 @@
 
 pub mod app;
 pub mod bench;
+pub mod cleaner;
 pub mod cli;
 pub mod launch;
 pub mod metrics;

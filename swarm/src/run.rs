@@ -1,5 +1,6 @@
 //! `swarm run`: start a run's processes, watch it over iceoryx2, stop it, report.
 
+use crate::cleaner::Cleaner;
 use crate::launch::{self, LaunchError};
 use crate::metrics::Metrics;
 use crate::report::{report, RunFacts};
@@ -170,18 +171,23 @@ pub fn run(s: &Scenario, opts: &RunOptions) -> Result<RunOutcome, RunError> {
     };
     let mut crashed = None;
     let (mut last_truth, mut warned_gap) = (None::<u64>, false);
+    // In realtime an agent takes a silent member for failed at the heartbeat only once its
+    // agent's ports are gone (a live one the machine holds back stays a member), which
+    // iceoryx2 sees to when a process cleans up the dead node: the cleaner does, as soon as
+    // an agent is killed or has exited. In lockstep the silence alone decides, in steps, and
+    // nothing here may change a run.
+    let mut cleaner = (s.mode == Mode::Realtime).then(|| Cleaner::start(&opts.run_id));
     let ended_by: String = 'run: loop {
         if termination_requested() {
             break "interrupted".into();
         }
         // An agent that dies on its own is a robot that failed: the run goes on (world-sim
         // stops the robot at its deadline, the others rebuild). Any other process ends it.
-        let mut agents_ended = false;
         while let Some(r) = children.exited_agent() {
             let (robot, how) = r;
             let t_s = metrics.sim_time_s;
             metrics.record_failure(robot, t_s, &format!("its agent exited ({how})"));
-            agents_ended = true;
+            cleaner.iter().for_each(Cleaner::ask);
         }
         let exited = children.exited();
         if wait_failed(truth_event.timed_wait(|_| {}, POLL)) {
@@ -202,7 +208,7 @@ pub fn run(s: &Scenario, opts: &RunOptions) -> Result<RunOutcome, RunError> {
                     children.kill_agent(r);
                     metrics.record_failure(r, t.t_s, "killed");
                 }
-                agents_ended = true;
+                cleaner.iter().for_each(Cleaner::ask);
                 let _ = control.send_copy(Control { step: t.step });
                 let _ = control_wake.notify();
             }
@@ -229,13 +235,6 @@ pub fn run(s: &Scenario, opts: &RunOptions) -> Result<RunOutcome, RunError> {
             last_truth = Some(t.step);
             pending.push_back(Box::new(*t));
             seen_any = true;
-        }
-        // In realtime an agent takes a silent member for failed at the heartbeat only once
-        // its agent's ports are gone (a live one the machine holds back stays a member):
-        // iceoryx2 removes a dead node's ports when a process cleans it up, so do it now.
-        // In lockstep the silence alone decides, in steps, and nothing here may change a run.
-        if agents_ended && s.mode == Mode::Realtime {
-            node.try_cleanup_dead_nodes();
         }
         for (i, sub) in statuses.iter().enumerate() {
             while let Ok(Some(st)) = sub.receive() {
@@ -309,6 +308,7 @@ pub fn run(s: &Scenario, opts: &RunOptions) -> Result<RunOutcome, RunError> {
     let pss = children.memory("smaps_rollup", "Pss:");
     children.stop();
     bar.finish_and_clear();
+    cleaner.iter_mut().for_each(Cleaner::finish);
     drop(statuses);
     drop(truth);
     drop(truth_event);
