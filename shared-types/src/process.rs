@@ -2,9 +2,11 @@
 //! command line by the launcher, and the few things each of them does the same way.
 
 use crate::scenario::{self, Scenario};
+use crate::services::Svc;
 use clap::Parser;
-use iceoryx2::port::listener::ListenerWaitError;
+use iceoryx2::port::listener::{Listener, ListenerWaitError};
 use std::path::PathBuf;
+use std::time::Duration;
 
 /// The command line of a child process. The launcher writes the resolved scenario (every
 /// default and override applied) to a file and passes its path, so all processes agree.
@@ -42,6 +44,18 @@ pub fn wait_failed<T>(result: Result<T, ListenerWaitError>) -> bool {
     matches!(result, Err(e) if e != ListenerWaitError::InterruptSignal)
 }
 
+/// Waits on `listener` for a notification for at most `timeout`. iceoryx2 sets the timeout as
+/// a socket's receive timeout in whole microseconds, and a receive timeout of 0 means for
+/// ever: a wait of under 1 us (a deadline a few hundred ns away) blocked world-sim in realtime,
+/// whose agents do not notify it, for good. Below 1 us this only looks.
+pub fn wait_at_most(listener: &Listener<Svc>, timeout: Duration) -> Result<u64, ListenerWaitError> {
+    if timeout < Duration::from_micros(1) {
+        listener.try_wait(|_| {})
+    } else {
+        listener.timed_wait(|_| {}, timeout)
+    }
+}
+
 /// Catches SIGINT and SIGTERM from now on (see [`termination_requested`]), and lets Ctrl-Z
 /// (SIGTSTP) stop the process as usual: iceoryx2's handler catches that one too, and a run
 /// could not be suspended. Called first thing by every process.
@@ -57,4 +71,31 @@ pub fn catch_signals() {
 /// ends by returning from its loop rather than dying with its resources held).
 pub fn termination_requested() -> bool {
     iceoryx2_bb_posix::signal::SignalHandler::termination_requested()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::services::{create_node, Run};
+    use std::sync::mpsc::channel;
+
+    #[test]
+    fn a_wait_of_under_a_microsecond_returns() {
+        // With a watchdog: the wait it guards against blocks for ever.
+        let (done, finished) = channel();
+        std::thread::spawn(move || {
+            let run = Run::new(format!("t{}-short-wait", std::process::id()), 1);
+            let node = create_node(&run.run_id, "waiter").expect("node");
+            let event = run.tracker_wake(&node).expect("event");
+            let listener = event.listener_builder().create().expect("listener");
+            for ns in [0, 1, 500, 999, 1_000, 20_000] {
+                let _ = wait_at_most(&listener, Duration::from_nanos(ns));
+            }
+            let _ = done.send(());
+        });
+        assert!(
+            finished.recv_timeout(Duration::from_secs(60)).is_ok(),
+            "a wait of under 1 us blocked"
+        );
+    }
 }

@@ -25,7 +25,7 @@ use shared_types::msg::world_to_agent::Scan;
 use shared_types::msg::world_to_observers::{RobotTruth, Truth, SLOT_ACTIVE};
 use shared_types::msg::{world_waits_for_commands, READY_STEP};
 use shared_types::noise::{stream, Source};
-use shared_types::process::{termination_requested, ChildArgs};
+use shared_types::process::{termination_requested, wait_at_most, ChildArgs};
 use shared_types::scenario::{Mode, Scenario};
 use shared_types::services::{create_node, OpenError, PortResult, Run, Svc, OBSERVER_WAKE_STEPS};
 use std::time::{Duration, Instant};
@@ -323,7 +323,7 @@ pub fn run(args: &ChildArgs) -> Result<(), WorldError> {
                     silent.into_iter().for_each(|i| world.stop_robot(i));
                     break;
                 }
-                let _ = cmd_event.timed_wait(|_| {}, (deadline - waited).min(POLL));
+                let _ = wait_at_most(&cmd_event, (deadline - waited).min(POLL));
             } else {
                 let now = Instant::now();
                 if now >= wake_at {
@@ -334,7 +334,7 @@ pub fn run(args: &ChildArgs) -> Result<(), WorldError> {
                     silent.into_iter().for_each(|i| world.stop_robot(i));
                     break;
                 }
-                let _ = cmd_event.timed_wait(|_| {}, (wake_at - now).min(POLL));
+                let _ = wait_at_most(&cmd_event, (wake_at - now).min(POLL));
             }
         }
         if warming {

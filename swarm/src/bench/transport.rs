@@ -11,6 +11,7 @@ use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::*;
 use shared_types::msg::world_to_agent::Scan;
+use shared_types::process::wait_at_most;
 use shared_types::services::{create_node, OpenError, PortResult, Run, Svc};
 use std::os::unix::net::UnixDatagram;
 use std::path::PathBuf;
@@ -136,7 +137,7 @@ impl<T: Message> Shm<T> {
         }
         if self.wait == Wait::Blocking {
             let left = until.saturating_duration_since(Instant::now());
-            let _ = self.wake_rx.timed_wait(|_| {}, left);
+            let _ = wait_at_most(&self.wake_rx, left);
         }
         None
     }
