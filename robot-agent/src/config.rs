@@ -38,7 +38,8 @@ pub struct AgentConfig {
     pub beam_resolution_rad: f64,
     /// A member whose flags have not been heard for this many steps has failed: 25 (0.5 s at
     /// 50 Hz) in lockstep; 40 (0.8 s) in realtime if its agent is known to have ended (see
-    /// `silence_limit_steps`). Either way within the 1 s a rebuild must start by.
+    /// `silence_limit_steps`). Either way within the 1 s a rebuild must start by after a
+    /// robot's agent is killed (at 256 agents in realtime, 5 s: see `silence_limit_steps`).
     pub heartbeat_loss_steps: u64,
     /// In realtime, a member silent for `heartbeat_loss_steps` has failed only once its agent
     /// is known to have ended (its flags publisher left, `Inputs::departed`), or once it has
@@ -46,7 +47,8 @@ pub struct AgentConfig {
     /// hundreds of agent processes on a few cores a live agent falls a second or more behind
     /// (at 256 agents and 50 Hz they took each other for failed, by the dozen, and the
     /// formation was never assigned). In lockstep, where a live agent is never silent, the
-    /// same as `heartbeat_loss_steps`.
+    /// same as `heartbeat_loss_steps`. (iceoryx2's clean-up of a dead node, which makes its
+    /// ports leave, took 13.6 s at 256 agents: there a killed one is found at this limit.)
     pub silence_limit_steps: u64,
 }
 
