@@ -26,6 +26,15 @@ pub struct LoopResult {
     pub steps: usize,
 }
 
+/// Steps left out of the sense-to-act figures at least (the start-up).
+const MIN_SKIPPED_STEPS: usize = 50;
+
+/// The percentiles of the step times `ns` after the first `skip`.
+fn steady(mut ns: Vec<u64>, skip: usize) -> Percentiles {
+    let mut rest = ns.split_off(ns.len().min(skip));
+    Percentiles::of(&mut rest)
+}
+
 /// An open-field scenario of `n` robots standing at the FPs of an equilateral lattice behind
 /// the leader, driving straight for `duration_s` at a control period of `dt_s`, in `mode`
 /// ("lockstep" or "realtime").
@@ -80,7 +89,7 @@ pub fn measure(
         return Err(why);
     }
     let text = std::fs::read_to_string(&times).map_err(|e| format!("{}: {e}", times.display()))?;
-    let mut ns: Vec<u64> = text.lines().filter_map(|l| l.trim().parse().ok()).collect();
+    let ns: Vec<u64> = text.lines().filter_map(|l| l.trim().parse().ok()).collect();
     let steps = ns.len();
     if steps < 10 {
         return Err(format!("only {steps} steps timed"));
@@ -89,9 +98,13 @@ pub fn measure(
     let loop_s = loop_seconds(&text)
         .unwrap_or_else(|| outcome.report["wall_time_s"].as_f64().unwrap_or(f64::NAN));
     let realtime_factor = steps as f64 * s.dt_s / loop_s;
-    // The first steps include the agents' start-up (the election); leave them out.
-    let mut steady: Vec<u64> = ns.split_off(ns.len().min(50));
-    let sense_to_act = Percentiles::of(&mut steady);
+    // The first steps are the agents' start-up and the election (at 256 agents 94 steps):
+    // left out, on both sides.
+    let elected = outcome.report["first_assignment_s"]
+        .as_f64()
+        .map_or(0, |t| (t / s.dt_s).round() as usize);
+    let skip = elected.max(MIN_SKIPPED_STEPS);
+    let sense_to_act = steady(ns, skip);
     let largest_agent = |of: &[(String, u64)]| {
         of.iter()
             .filter(|(name, _)| name.starts_with("robot-agent"))
@@ -118,7 +131,7 @@ pub fn measure(
         .collect();
     drove_the_course(&travel_m, course_m)
         .map_err(|e| format!("the loop over Unix datagram sockets: {e}"))?;
-    let unix_datagram = sockets.sense_to_act;
+    let unix_datagram = steady(sockets.step_ns, skip);
     Ok(LoopResult {
         agents: n,
         sense_to_act,
@@ -210,7 +223,7 @@ fn drove_the_course(travel_m: &[f64], course_m: f64) -> Result<(), String> {
 
 #[cfg(test)]
 mod tests {
-    use super::drove_the_course;
+    use super::{drove_the_course, steady};
 
     #[test]
     fn a_robot_that_stood_still_fails_the_loop() {
@@ -218,5 +231,13 @@ mod tests {
         let e = drove_the_course(&[0.70, 0.1, f64::NAN], 0.7).unwrap_err();
         assert_eq!(e, "robot 1 drove 0.100 m of the 0.700 m course");
         assert!(drove_the_course(&[0.70, f64::NAN], 0.7).is_err());
+    }
+
+    #[test]
+    fn the_start_up_steps_are_left_out() {
+        // Two slow election steps, then 1, 2 and 3 us.
+        let p = steady(vec![9_000, 8_000, 1_000, 2_000, 3_000], 2);
+        assert_eq!((p.p50, p.p99), (2_000, 3_000));
+        assert_eq!(steady(vec![5, 6], 50).p50, 0, "nothing left: no figure");
     }
 }

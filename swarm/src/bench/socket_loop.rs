@@ -8,7 +8,6 @@
 //! computed here, outside the timed part of a step).
 
 use super::wire::{self, Inbox, Tag};
-use super::Percentiles;
 use shared_types::geometry::Pose;
 use shared_types::msg::agent_to_world::Cmd;
 use shared_types::msg::tracker_to_agent::Markers;
@@ -27,7 +26,8 @@ const LIMIT: Duration = Duration::from_secs(20);
 
 /// What the loop over sockets came to.
 pub struct SocketLoop {
-    pub sense_to_act: Percentiles,
+    /// Each step's sense-to-act time, ns, in order.
+    pub step_ns: Vec<u64>,
     /// Every robot's pose after the steps (as a run's truth of the step after the last).
     pub poses: Vec<Pose>,
 }
@@ -162,10 +162,8 @@ fn run_steps(
         observe(&mut camera, &world, k, &mut markers);
         step(&mut world, &params, &cmds);
     }
-    // The first steps include the agents' start-up (the election); leave them out.
-    let mut steady = ns.split_off(ns.len().min(50));
     Ok(SocketLoop {
-        sense_to_act: Percentiles::of(&mut steady),
+        step_ns: ns,
         poses: world.poses().to_vec(),
     })
 }
