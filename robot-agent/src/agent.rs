@@ -376,7 +376,6 @@ impl Agent {
         };
         let first_open = a.robot_of_fp.iter().position(Option::is_none).unwrap_or(0);
         self.members()
-            .into_iter()
             .filter(|&r| failed(r))
             .map(|r| Request {
                 from_fp: a.fp_of(r).unwrap_or(first_open),
@@ -396,7 +395,6 @@ impl Agent {
         }
         let mut s: Vec<usize> = self
             .members()
-            .into_iter()
             .filter(|&r| {
                 self.silent_for(r, step, self.cfg.heartbeat_loss_steps)
                     && !self.silent_for(r, step, self.cfg.silence_limit_steps)
@@ -411,14 +409,13 @@ impl Agent {
         r != self.cfg.robot && self.heard_at.get(r).copied().unwrap_or(0) + steps < step
     }
 
-    /// The formation's members: those of the last rebuild, else those of the assignment.
-    fn members(&self) -> Vec<usize> {
+    /// The formation's members: those of the last rebuild, else those of the assignment
+    /// (looked at every step: not collected into a list of their own).
+    fn members(&self) -> impl Iterator<Item = usize> + '_ {
         let f = &self.formation;
-        if f.members.is_empty() {
-            f.current.robot_of_fp.iter().flatten().copied().collect()
-        } else {
-            f.members.clone()
-        }
+        let assigned = f.members.is_empty().then_some(&f.current.robot_of_fp);
+        let assigned = assigned.into_iter().flatten().flatten().copied();
+        f.members.iter().copied().chain(assigned)
     }
 
     /// A newcomer that holds the formation asks to join it from its nearest neighbour's FP.

@@ -144,6 +144,28 @@ mod tests {
         Object::obstacle_at(bearing_deg, d_m)
     }
 
+    /// [`Escape::update`] with every escape path open and 1 deg beams.
+    fn step(
+        e: &mut Escape,
+        t_s: f64,
+        yaw_rad: f64,
+        v_mps: f64,
+        away_straying: (bool, bool),
+        objects: &[Object],
+        p: &Params,
+    ) -> Option<EscapeRun> {
+        e.update(
+            t_s,
+            yaw_rad,
+            v_mps,
+            away_straying,
+            objects,
+            &ANY,
+            deg(1.0),
+            p,
+        )
+    }
+
     #[test]
     fn searches_outwards_from_the_front() {
         let p = Params::default();
@@ -183,16 +205,7 @@ mod tests {
         let mut run = None;
         for k in 0..=75 {
             let v = if k % 2 == 0 { 0.02 } else { -0.02 };
-            run = e.update(
-                k as f64 * 0.02,
-                0.0,
-                v,
-                (true, false),
-                wall,
-                &ANY,
-                deg(1.0),
-                p,
-            );
+            run = step(e, k as f64 * 0.02, 0.0, v, (true, false), wall, p);
             if k < 75 {
                 assert!(run.is_none(), "not before T_trap (k = {k})");
             }
@@ -211,13 +224,10 @@ mod tests {
         assert!((run.until_s - 11.5).abs() < 1e-9);
         // It holds until T_escape has passed.
         assert_eq!(
-            e.update(5.0, 1.0, 0.07, (true, false), &[], &ANY, deg(1.0), &p),
+            step(&mut e, 5.0, 1.0, 0.07, (true, false), &[], &p),
             Some(run)
         );
-        assert_eq!(
-            e.update(11.5, 1.0, 0.07, (true, false), &[], &ANY, deg(1.0), &p),
-            None
-        );
+        assert_eq!(step(&mut e, 11.5, 1.0, 0.07, (true, false), &[], &p), None);
     }
 
     #[test]
@@ -227,21 +237,16 @@ mod tests {
         let mut e = Escape::default();
         let run = until_trapped(&mut e, &wall, &p);
         assert_eq!(
-            e.update(3.0, 1.0, 0.07, (true, false), &[], &ANY, deg(1.0), &p),
+            step(&mut e, 3.0, 1.0, 0.07, (true, false), &[], &p),
             Some(run)
         );
         // 8.5 s before T_escape is over, its LLs near the edge of R_scan: the VC again.
-        assert_eq!(
-            e.update(3.02, 1.0, 0.07, (true, true), &[], &ANY, deg(1.0), &p),
-            None
-        );
+        assert_eq!(step(&mut e, 3.02, 1.0, 0.07, (true, true), &[], &p), None);
         assert_eq!(e.active, None);
         // Trapped again only after another T_trap, not at once.
         for k in 0..75 {
             let t = 3.04 + k as f64 * 0.02;
-            assert!(e
-                .update(t, 0.0, 0.0, (true, false), &wall, &ANY, deg(1.0), &p)
-                .is_none());
+            assert!(step(&mut e, t, 0.0, 0.0, (true, false), &wall, &p).is_none());
         }
     }
 
@@ -252,28 +257,13 @@ mod tests {
         let mut e = Escape::default();
         for k in 0..200 {
             let t = k as f64 * 0.02;
-            assert!(e
-                .update(t, 0.0, 0.0, (false, false), &wall, &ANY, deg(1.0), &p)
-                .is_none());
-            assert!(e
-                .update(t, 0.0, 0.0, (true, false), &[], &ANY, deg(1.0), &p)
-                .is_none());
+            assert!(step(&mut e, t, 0.0, 0.0, (false, false), &wall, &p).is_none());
+            assert!(step(&mut e, t, 0.0, 0.0, (true, false), &[], &p).is_none());
         }
         // Moving on beside a wall is not trapped.
         let mut e = Escape::default();
         for k in 0..200 {
-            assert!(e
-                .update(
-                    k as f64 * 0.02,
-                    0.0,
-                    0.03,
-                    (true, false),
-                    &wall,
-                    &ANY,
-                    deg(1.0),
-                    &p
-                )
-                .is_none());
+            assert!(step(&mut e, k as f64 * 0.02, 0.0, 0.03, (true, false), &wall, &p).is_none());
         }
     }
 

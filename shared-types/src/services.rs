@@ -34,6 +34,8 @@ pub const FLAG_GROUP: usize = 32;
 pub const FLAG_SERVICE_SIZE: usize = 16;
 /// Most agents on one bids service (see [`Run::bids`]).
 pub const BID_GROUP: usize = 16;
+/// A flags publisher's name is this and its robot's index ([`Run::flags_publisher_name`]).
+const FLAGS_PUBLISHER_PREFIX: &str = "agent-";
 /// Connections of departed publishers a subscriber drains (at least its borrowed samples,
 /// 2, which ours never keep across a receive).
 const EXPIRED_CONNECTIONS: usize = 2;
@@ -371,7 +373,8 @@ impl Run {
     /// Robot `robot`'s flags publisher's name, `agent-<robot>`: by it an agent tells which
     /// robots' agents are still on a flags service ([`flag_senders`]).
     pub fn flags_publisher_name(robot: usize) -> PortName {
-        PortName::new(&format!("agent-{robot}")).expect("a short ASCII name is a port name")
+        PortName::new(&format!("{FLAGS_PUBLISHER_PREFIX}{robot}"))
+            .expect("a short ASCII name is a port name")
     }
 
     /// `world/control`: the launcher tells world-sim that the events of a step are done (it
@@ -402,7 +405,7 @@ pub fn flag_senders(service: &PubSub<Flags>, into: &mut Vec<usize>) {
         if let Some(r) = p
             .publisher_name
             .as_str()
-            .strip_prefix("agent-")
+            .strip_prefix(FLAGS_PUBLISHER_PREFIX)
             .and_then(|n| n.parse().ok())
         {
             into.push(r);
