@@ -6,6 +6,7 @@ use crate::services::Svc;
 use clap::Parser;
 use iceoryx2::port::listener::{Listener, ListenerWaitError};
 use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;
 
 /// The command line of a child process. The launcher writes the resolved scenario (every
@@ -67,10 +68,23 @@ pub fn catch_signals() {
     }
 }
 
+/// Set once SIGINT or SIGTERM has been seen: iceoryx2 forgets a signal once it has said so.
+static TERMINATION_SEEN: AtomicBool = AtomicBool::new(false);
+
 /// True once SIGINT or SIGTERM has arrived (iceoryx2's node catches them, so the process
-/// ends by returning from its loop rather than dying with its resources held).
+/// ends by returning from its loop rather than dying with its resources held), and from then
+/// on. iceoryx2 answers yes only once: a signal taken in by one look (creating a node looks,
+/// and the launcher's cleaner does in a thread of its own) was lost to the loop that was to
+/// end on it, and a launcher sent SIGTERM as it started ran on to its end.
 pub fn termination_requested() -> bool {
-    iceoryx2_bb_posix::signal::SignalHandler::termination_requested()
+    if TERMINATION_SEEN.load(Ordering::Relaxed) {
+        return true;
+    }
+    let now = iceoryx2_bb_posix::signal::SignalHandler::termination_requested();
+    if now {
+        TERMINATION_SEEN.store(true, Ordering::Relaxed);
+    }
+    now
 }
 
 #[cfg(test)]

@@ -130,6 +130,10 @@ fn bench_command(
             println!("bench.json: {}", plan.out_dir.join("bench.json").display());
             0
         }
+        Err(crate::bench::BenchError::Interrupted) => {
+            eprintln!("swarm: bench interrupted: the measurement under way was cut short, no bench.json written");
+            130
+        }
         Err(e) => {
             eprintln!("swarm: bench failed: {e}");
             1

@@ -1,8 +1,11 @@
 //! `swarm bench` (issue 6): bench.json has what the contract says, with figures that make
 //! sense (no wall-clock limits: the machine is shared), and nothing of its runs is left.
 
-use std::time::Duration;
-use swarm_tests::{bin_dir, leftovers_of_runs, read_json, root, run_report, swarm, unique};
+use std::time::{Duration, Instant};
+use swarm_tests::{
+    bin_dir, leftovers_of_runs, processes_with, read_json, root, run_report, start_swarm, swarm,
+    unique, wait_with_watchdog,
+};
 
 #[test]
 fn bench_writes_every_transport_and_loop_figure() {
@@ -105,6 +108,57 @@ fn bench_writes_every_transport_and_loop_figure() {
         .filter(|e| e.file_name().to_string_lossy().contains(&id))
         .collect();
     assert!(socks.is_empty(), "socket files left: {socks:?}");
+}
+
+/// Ctrl-C during a bench ends it at once, with exit status 130, no bench.json (the
+/// measurement under way was cut short), and nothing of its runs left behind.
+#[test]
+fn an_interrupted_bench_writes_nothing_and_leaves_nothing() {
+    let (id, out) = unique("bench-int");
+    let out_s = out.display().to_string();
+    let args = [
+        "bench",
+        "--agents",
+        "3",
+        "--rounds",
+        "100",
+        "--loop-duration-s",
+        "600",
+        "--out",
+        &out_s,
+        "--run-id",
+        &id,
+    ];
+    let child = start_swarm(&args);
+    // Interrupted once the control loop's agents are up (the transport is measured first).
+    let loop_id = format!("{id}-loop-3");
+    let start = Instant::now();
+    while processes_with(&format!("{loop_id} ")).len() < 3
+        && start.elapsed() < Duration::from_secs(60)
+    {
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    assert!(
+        processes_with(&format!("{loop_id} ")).len() >= 3,
+        "the loop's agents never started"
+    );
+    unsafe {
+        libc::kill(child.id() as i32, libc::SIGINT);
+    }
+    let o = wait_with_watchdog(child, Duration::from_secs(60));
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(130), "{stderr}");
+    assert!(stderr.contains("bench interrupted"), "{stderr}");
+    assert!(
+        !out.join("bench.json").exists(),
+        "a cut-short bench.json was written"
+    );
+    assert!(processes_with(&id).is_empty(), "{:?}", processes_with(&id));
+    assert!(
+        leftovers_of_runs(&id).is_empty(),
+        "{:?}",
+        leftovers_of_runs(&id)
+    );
 }
 
 /// The socket column is the same loop: run over Unix datagram sockets, the same world,

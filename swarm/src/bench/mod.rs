@@ -8,6 +8,7 @@ pub mod transport;
 pub mod wire;
 
 use serde_json::{json, Value};
+use shared_types::process::termination_requested;
 use std::path::{Path, PathBuf};
 use transport::{Transport, Wait};
 
@@ -59,10 +60,37 @@ pub struct RealtimePlan {
     pub dt_s: f64,
 }
 
+/// Why a bench wrote no bench.json.
+#[derive(Debug, Clone, PartialEq)]
+pub enum BenchError {
+    /// SIGINT or SIGTERM: the measurement under way was cut short, so none is kept.
+    Interrupted,
+    /// A measurement could not be made (what, and why).
+    Failed(String),
+}
+
+impl std::fmt::Display for BenchError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            BenchError::Interrupted => write!(f, "interrupted"),
+            BenchError::Failed(e) => write!(f, "{e}"),
+        }
+    }
+}
+
+/// The result of one measurement; once a stop was asked for, whatever it gave is cut short.
+fn kept<T>(r: Result<T, String>) -> Result<T, BenchError> {
+    if termination_requested() {
+        return Err(BenchError::Interrupted);
+    }
+    r.map_err(BenchError::Failed)
+}
+
 /// Runs every measurement, writes bench.json, returns it.
-pub fn bench(plan: &BenchPlan, say: &dyn Fn(&str)) -> Result<Value, String> {
-    std::fs::create_dir_all(&plan.out_dir)
-        .map_err(|e| format!("cannot create {}: {e}", plan.out_dir.display()))?;
+pub fn bench(plan: &BenchPlan, say: &dyn Fn(&str)) -> Result<Value, BenchError> {
+    std::fs::create_dir_all(&plan.out_dir).map_err(|e| {
+        BenchError::Failed(format!("cannot create {}: {e}", plan.out_dir.display()))
+    })?;
     let mut transport = vec![];
     for t in [
         Transport::ScanService,
@@ -72,7 +100,7 @@ pub fn bench(plan: &BenchPlan, say: &dyn Fn(&str)) -> Result<Value, String> {
         for w in [Wait::Polling, Wait::Blocking] {
             say(&format!("transport {} {}", t.name(), w.name()));
             let id = format!("{}-{}-{}", plan.run_prefix, t.name(), w.name());
-            let p = transport::measure(&plan.bin_dir, &id, t, w, plan.rounds)?;
+            let p = kept(transport::measure(&plan.bin_dir, &id, t, w, plan.rounds))?;
             transport.push(json!({
                 "name": t.name(),
                 "wait": w.name(),
@@ -86,7 +114,13 @@ pub fn bench(plan: &BenchPlan, say: &dyn Fn(&str)) -> Result<Value, String> {
     for &n in &plan.agents {
         say(&format!("control loop with {n} agents"));
         let id = format!("{}-loop-{n}", plan.run_prefix);
-        let r = control_loop::measure(&plan.bin_dir, &plan.out_dir, &id, n, plan.loop_duration_s)?;
+        let r = kept(control_loop::measure(
+            &plan.bin_dir,
+            &plan.out_dir,
+            &id,
+            n,
+            plan.loop_duration_s,
+        ))?;
         loops.push(json!({
             "agents": r.agents,
             "steps": r.steps,
@@ -101,7 +135,13 @@ pub fn bench(plan: &BenchPlan, say: &dyn Fn(&str)) -> Result<Value, String> {
     for &n in &plan.realtime.agents {
         say(&format!("realtime run with {n} agents"));
         let id = format!("{}-realtime-{n}", plan.run_prefix);
-        let r = control_loop::realtime(&plan.bin_dir, &plan.out_dir, &id, n, &plan.realtime)?;
+        let r = kept(control_loop::realtime(
+            &plan.bin_dir,
+            &plan.out_dir,
+            &id,
+            n,
+            &plan.realtime,
+        ))?;
         realtime.push(json!({
             "agents": r.agents,
             "dt_s": r.dt_s,
@@ -125,7 +165,7 @@ pub fn bench(plan: &BenchPlan, say: &dyn Fn(&str)) -> Result<Value, String> {
         &path,
         serde_json::to_string_pretty(&doc).expect("JSON") + "\n",
     )
-    .map_err(|e| format!("cannot write {}: {e}", path.display()))?;
+    .map_err(|e| BenchError::Failed(format!("cannot write {}: {e}", path.display())))?;
     Ok(doc)
 }
 
