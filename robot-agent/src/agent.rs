@@ -507,7 +507,10 @@ impl Agent {
 
     /// This robot's answer to the open round, if it is to answer: its bids for every
     /// assignment that takes bids, none if it cannot bid (no pose of its own yet, no LL in
-    /// sight).
+    /// sight). An answer without a bid lets a round that waits for every answer close early
+    /// (realtime); a round that closes at the next step whoever answered (lockstep) is told
+    /// nothing by it, and at 256 robots 87% of an election's answers were such, each taken in
+    /// by every agent.
     fn make_bids(&self, scan: &ScanView, seen: &[Sighting]) -> Option<Bids> {
         let me = self.cfg.robot;
         let id = self.formation.open_round()?;
@@ -521,7 +524,7 @@ impl Agent {
             ..Bids::default()
         };
         let Some(own) = self.own else {
-            return Some(out);
+            return (self.cfg.round_timeout_steps > 1).then_some(out);
         };
         for a in self.formation.bidding() {
             let code = a.kind.code();
@@ -578,7 +581,7 @@ impl Agent {
                 _ => {}
             }
         }
-        Some(out)
+        (out.count > 0 || self.cfg.round_timeout_steps > 1).then_some(out)
     }
 
     /// Whether the FP these errors point at is free as far as this robot's scan shows: no

@@ -153,9 +153,22 @@ fn a_bid_counts_only_the_leaders_in_sight() {
     // With the FL beyond R_scan only robot 0 counts.
     let b = a.make_bids(&scan(), &seen[..1]).unwrap();
     assert!((b.entries()[0].cost_m as f64).abs() < 1e-6);
-    // With neither in sight the robot cannot bid: it answers with no bid.
+    // With neither in sight the robot cannot bid. In lockstep the round closes at the next
+    // step whoever answered: it does not answer.
+    assert_eq!(a.cfg.round_timeout_steps, 1);
+    assert!(a.make_bids(&scan(), &[]).is_none());
+    // In realtime the round waits for every answer: it answers with no bid.
+    a.cfg.round_timeout_steps = 250;
     let b = a.make_bids(&scan(), &[]).unwrap();
     assert_eq!((b.count, b.epoch, b.round, b.robot), (0, 0, 0, 2));
+    a.own = None;
+    assert_eq!(
+        a.make_bids(&scan(), &seen).map(|b| b.count),
+        Some(0),
+        "no pose yet"
+    );
+    a.cfg.round_timeout_steps = 1;
+    assert!(a.make_bids(&scan(), &seen).is_none());
     // Robot 0 has its FP: it does not answer.
     let mut zero = Agent::new(AgentConfig::from_scenario(&s, 0));
     zero.formation = a.formation.clone();
