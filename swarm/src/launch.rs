@@ -260,9 +260,58 @@ pub fn stop_all(children: &mut [Child], grace: Duration) {
     }
 }
 
+/// The peak resident memory of child `pid`, bytes, if it has exited and is not reaped yet
+/// (the kernel's `ru_maxrss`): a process that ends at the run's end (the tracker, as soon as
+/// world-sim has) has no /proc figures left. Leaves the child to be reaped (`WNOWAIT`).
+pub fn exited_peak_rss(pid: u32) -> Option<u64> {
+    // SAFETY: waitid with pointers to two zeroed structs of the kernel's layout; it only
+    // writes them. Linux's waitid takes the rusage that glibc's wrapper leaves out.
+    unsafe {
+        let mut info: libc::siginfo_t = std::mem::zeroed();
+        let mut usage: libc::rusage = std::mem::zeroed();
+        let r = libc::syscall(
+            libc::SYS_waitid,
+            libc::P_PID,
+            pid as libc::id_t,
+            &mut info as *mut libc::siginfo_t,
+            libc::WEXITED | libc::WNOHANG | libc::WNOWAIT,
+            &mut usage as *mut libc::rusage,
+        );
+        (r == 0 && info.si_pid() != 0).then(|| usage.ru_maxrss.max(0) as u64 * 1024)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn an_exited_childs_peak_memory_is_read_and_it_can_still_be_reaped() {
+        let mut running = Command::new("sleep")
+            .arg("30")
+            .spawn()
+            .expect("sleep starts");
+        assert_eq!(exited_peak_rss(running.id()), None, "still running");
+        let _ = running.kill();
+        let _ = running.wait();
+        let mut done = Command::new("true").spawn().expect("true starts");
+        let start = Instant::now();
+        let peak = loop {
+            if let Some(b) = exited_peak_rss(done.id()) {
+                break b;
+            }
+            assert!(
+                start.elapsed() < Duration::from_secs(30),
+                "watchdog: never exited"
+            );
+            std::thread::sleep(Duration::from_millis(5));
+        };
+        // A process maps at least its binary and libc: more than a page, far less than a GB.
+        assert!((4096..1 << 30).contains(&peak), "{peak}");
+        // Left to be reaped: its status is still there.
+        assert!(done.wait().expect("reaped").success());
+        assert_eq!(exited_peak_rss(done.id()), None, "reaped");
+    }
 
     #[test]
     fn the_next_job_goes_to_the_least_busy_cpu() {

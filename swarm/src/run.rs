@@ -75,10 +75,11 @@ impl From<LaunchError> for RunError {
 
 /// What a run produced.
 pub struct RunOutcome {
-    /// Each process's peak resident memory (VmHWM) at the end of the run: (name, bytes).
+    /// Each process's peak resident memory (VmHWM) over the run: (name, bytes).
     pub peak_rss: Vec<(String, u64)>,
-    /// Each process's proportional set size at the end of the run (Pss: its resident pages,
-    /// those it shares with N processes counted 1/N): what it costs the machine. (name, bytes)
+    /// Each process's largest proportional set size sampled during the run (Pss: its
+    /// resident pages, those it shares with N processes counted 1/N): what it costs the
+    /// machine. (name, bytes)
     pub pss: Vec<(String, u64)>,
     /// A process of the run that stopped on its own (not one the launcher killed), and how.
     pub crashed: Option<String>,
@@ -104,6 +105,8 @@ pub const CLEANUP_WAIT: Duration = Duration::from_secs(2);
 const STARTUP_POLL: Duration = Duration::from_millis(10);
 /// How long the launcher waits on the truth event before checking on the processes.
 const POLL: Duration = Duration::from_millis(100);
+/// How often the processes' PSS is sampled once the formation is assigned.
+const PSS_EVERY: Duration = Duration::from_secs(1);
 
 /// Runs `s` to its end and writes the report.
 pub fn run(s: &Scenario, opts: &RunOptions) -> Result<RunOutcome, RunError> {
@@ -177,6 +180,7 @@ pub fn run(s: &Scenario, opts: &RunOptions) -> Result<RunOutcome, RunError> {
     // an agent is killed or has exited. In lockstep the silence alone decides, in steps, and
     // nothing here may change a run.
     let mut cleaner = (s.mode == Mode::Realtime).then(|| Cleaner::start(&opts.run_id));
+    let mut pss = PssSamples::default();
     let ended_by: String = 'run: loop {
         if termination_requested() {
             break "interrupted".into();
@@ -282,6 +286,9 @@ pub fn run(s: &Scenario, opts: &RunOptions) -> Result<RunOutcome, RunError> {
                 break 'run "duration".into();
             }
         }
+        if metrics.first_assigned_s.is_some() {
+            pss.sample(&children);
+        }
         // Checked before this pass drained the buffers: whatever a child sent before it exited
         // has been taken.
         if let Some((who, how)) = exited {
@@ -304,8 +311,10 @@ pub fn run(s: &Scenario, opts: &RunOptions) -> Result<RunOutcome, RunError> {
             )));
         }
     };
-    let peak_rss = children.memory("status", "VmHWM:");
-    let pss = children.memory("smaps_rollup", "Pss:");
+    let peak_rss = children.peak_rss();
+    pss.at = None;
+    pss.sample(&children);
+    let pss = pss.largest;
     children.stop();
     bar.finish_and_clear();
     cleaner.iter_mut().for_each(Cleaner::finish);
@@ -424,10 +433,39 @@ fn progress_bar(s: &Scenario, show: bool) -> ProgressBar {
     bar
 }
 
+/// The largest PSS of each process of the run seen so far (name, bytes). Sampled as the run
+/// goes (once the formation is assigned, then every [`PSS_EVERY`]): the agents end with the
+/// run, as world-sim's last scan reaches them, and one that has ended has none left to read.
+/// A sample at 256 agents reads 256 smaps_rollup files, some 10 ms.
+#[derive(Default)]
+struct PssSamples {
+    largest: Vec<(String, u64)>,
+    at: Option<Instant>,
+}
+
+impl PssSamples {
+    /// Takes a sample, unless one was taken less than [`PSS_EVERY`] ago.
+    fn sample(&mut self, children: &Children) {
+        if self.at.is_some_and(|t| t.elapsed() < PSS_EVERY) {
+            return;
+        }
+        self.at = Some(Instant::now());
+        for (n, b) in children.memory("smaps_rollup", "Pss:") {
+            match self.largest.iter_mut().find(|(m, _)| *m == n) {
+                Some(e) => e.1 = e.1.max(b),
+                None => self.largest.push((n, b)),
+            }
+        }
+    }
+}
+
 /// The processes of one run.
 struct Children {
     /// world-sim, tracker-emulator, then the agents; named for messages.
     procs: Vec<(String, Child)>,
+    /// The peak resident memory of those that exited on their own, taken before they were
+    /// reaped: (name, bytes).
+    exited_peaks: Vec<(String, u64)>,
 }
 
 fn common_args(opts: &RunOptions, scenario_path: &Path) -> [String; 4] {
@@ -462,7 +500,10 @@ impl Children {
                 vec!["--robot".to_string(), i.to_string()],
             ));
         }
-        let mut me = Children { procs: vec![] };
+        let mut me = Children {
+            procs: vec![],
+            exited_peaks: vec![],
+        };
         for (name, bin, extra) in list {
             let args: Vec<String> = common.iter().cloned().chain(extra).collect();
             match launch::spawn_on(&opts.bin_dir, bin, &args, cpu) {
@@ -520,8 +561,36 @@ impl Children {
             .collect()
     }
 
+    /// Each process's peak resident memory (VmHWM), bytes: from /proc while it runs, from
+    /// the kernel's account once it has exited (see [`launch::exited_peak_rss`]).
+    fn peak_rss(&self) -> Vec<(String, u64)> {
+        let mut out = self.exited_peaks.clone();
+        let running = self.memory("status", "VmHWM:");
+        for (n, c) in &self.procs {
+            let peak = running
+                .iter()
+                .find(|(r, _)| r == n)
+                .map(|(_, b)| *b)
+                .or_else(|| launch::exited_peak_rss(c.id()));
+            out.extend(peak.map(|b| (n.clone(), b)));
+        }
+        out
+    }
+
+    /// Notes the peak of every child that has exited and is about to be reaped.
+    fn note_exited_peaks(&mut self) {
+        for (n, c) in &self.procs {
+            if let Some(b) = launch::exited_peak_rss(c.id()) {
+                if !self.exited_peaks.iter().any(|(e, _)| e == n) {
+                    self.exited_peaks.push((n.clone(), b));
+                }
+            }
+        }
+    }
+
     /// An agent that has exited on its own (reaped and forgotten): its robot, and how.
     fn exited_agent(&mut self) -> Option<(usize, String)> {
+        self.note_exited_peaks();
         let k = self.procs.iter_mut().position(|(n, c)| {
             n.starts_with("robot-agent ") && !matches!(c.try_wait(), Ok(None))
         })?;
@@ -536,6 +605,7 @@ impl Children {
 
     /// The first process that has exited on its own, if any, and how.
     fn exited(&mut self) -> Option<(String, String)> {
+        self.note_exited_peaks();
         self.procs.iter_mut().find_map(|(n, c)| match c.try_wait() {
             Ok(None) => None,
             Ok(Some(status)) => Some((n.clone(), status.to_string())),

@@ -66,6 +66,12 @@ fn bench_writes_every_transport_and_loop_figure() {
         pss > 0 && pss <= l["agent_rss_bytes"].as_u64().unwrap(),
         "{l}"
     );
+    // Every kind of process of the run, the agent's being the largest agent's.
+    let peaks = &l["peak_rss_bytes"];
+    assert_eq!(peaks["robot-agent"], l["agent_rss_bytes"], "{l}");
+    for p in ["world-sim", "tracker-emulator"] {
+        assert!(peaks[p].as_u64().is_some_and(|b| b > 1_000_000), "{p}: {l}");
+    }
     let s = &l["sense_to_act_ns"];
     assert!(0 < s["p50"].as_u64().unwrap() && s["p50"].as_u64() <= s["p99"].as_u64());
     // The same loop over sockets (the bench fails if its robots did not drive).

@@ -20,10 +20,27 @@ pub struct LoopResult {
     pub realtime_factor: f64,
     /// The largest peak resident memory of an agent process, bytes.
     pub agent_rss_bytes: u64,
-    /// The largest proportional set size of an agent process at the end, bytes: with the
+    /// The largest proportional set size of an agent process during the run, bytes: with the
     /// binary's, the libraries' and the shared memory's pages shared among the agents.
     pub agent_pss_bytes: u64,
+    /// Peak resident memory of each kind of process of the run (the largest agent's for
+    /// robot-agent), bytes, in the order [`PROCESSES`] names them.
+    pub peak_rss_bytes: Vec<(&'static str, u64)>,
     pub steps: usize,
+}
+
+/// The run's processes whose peak resident memory the bench reports (the launcher runs in the
+/// bench's own process, beside the other measurements, so its peak is not the run's).
+pub const PROCESSES: [&str; 3] = ["robot-agent", "world-sim", "tracker-emulator"];
+
+/// The largest of the figures `of` gives for processes of binary `binary` (named `binary`,
+/// or `binary <robot>` for the agents); 0 if none.
+fn largest_of(of: &[(String, u64)], binary: &str) -> u64 {
+    of.iter()
+        .filter(|(name, _)| name.split(' ').next() == Some(binary))
+        .map(|(_, b)| *b)
+        .max()
+        .unwrap_or(0)
 }
 
 /// Steps left out of the sense-to-act figures at least (the start-up).
@@ -105,17 +122,14 @@ pub fn measure(
         .map_or(0, |t| (t / s.dt_s).round() as usize);
     let skip = elected.max(MIN_SKIPPED_STEPS);
     let sense_to_act = steady(ns, skip);
-    let largest_agent = |of: &[(String, u64)]| {
-        of.iter()
-            .filter(|(name, _)| name.starts_with("robot-agent"))
-            .map(|(_, b)| *b)
-            .max()
-            .unwrap_or(0)
-    };
     let (agent_rss_bytes, agent_pss_bytes) = (
-        largest_agent(&outcome.peak_rss),
-        largest_agent(&outcome.pss),
+        largest_of(&outcome.peak_rss, "robot-agent"),
+        largest_of(&outcome.pss, "robot-agent"),
     );
+    let peak_rss_bytes = PROCESSES
+        .iter()
+        .map(|&p| (p, largest_of(&outcome.peak_rss, p)))
+        .collect();
     // The same loop over sockets, as many steps (the agents read the scenario from a file).
     let scenario_path = dir.join("scenario.toml");
     std::fs::write(&scenario_path, open_field(n, duration_s, 0.02, "lockstep"))
@@ -139,6 +153,7 @@ pub fn measure(
         realtime_factor,
         agent_rss_bytes,
         agent_pss_bytes,
+        peak_rss_bytes,
         steps,
     })
 }

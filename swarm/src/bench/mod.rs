@@ -129,6 +129,7 @@ pub fn bench(plan: &BenchPlan, say: &dyn Fn(&str)) -> Result<Value, BenchError> 
             "realtime_factor": (r.realtime_factor * 10.0).round() / 10.0,
             "agent_rss_bytes": r.agent_rss_bytes,
             "agent_pss_bytes": r.agent_pss_bytes,
+            "peak_rss_bytes": r.peak_rss_bytes.iter().map(|(p, b)| (p.to_string(), json!(b))).collect::<serde_json::Map<_, _>>(),
         }));
     }
     let mut realtime = vec![];
@@ -199,12 +200,12 @@ pub fn table(doc: &Value) -> String {
         ));
     }
     out.push(
-        "control loop       sense-to-act us (p50 / p99)   unix datagram (p50 / p99)   x real time   agent RSS (PSS)"
+        "control loop       sense-to-act us (p50 / p99)   unix datagram (p50 / p99)   x real time   agent RSS (PSS)   world-sim, tracker RSS"
             .into(),
     );
     for l in doc["loop"].as_array().into_iter().flatten() {
         out.push(format!(
-            "  {:>3} agents       {:>8} / {:<8}             {:>8} / {:<8}      {:>8}   {:>6.1} MB ({:.1})",
+            "  {:>3} agents       {:>8} / {:<8}             {:>8} / {:<8}      {:>8}   {:>6.1} MB ({:.1})   {:.1}, {:.1} MB",
             l["agents"].as_u64().unwrap_or(0),
             us(&l["sense_to_act_ns"]["p50"]),
             us(&l["sense_to_act_ns"]["p99"]),
@@ -212,7 +213,9 @@ pub fn table(doc: &Value) -> String {
             us(&l["unix_datagram_sense_to_act_ns"]["p99"]),
             l["realtime_factor"],
             l["agent_rss_bytes"].as_f64().unwrap_or(0.0) / 1e6,
-            l["agent_pss_bytes"].as_f64().unwrap_or(0.0) / 1e6
+            l["agent_pss_bytes"].as_f64().unwrap_or(0.0) / 1e6,
+            l["peak_rss_bytes"]["world-sim"].as_f64().unwrap_or(0.0) / 1e6,
+            l["peak_rss_bytes"]["tracker-emulator"].as_f64().unwrap_or(0.0) / 1e6
         ));
     }
     let realtime = doc["realtime"].as_array().into_iter().flatten();
