@@ -317,6 +317,7 @@ fn run_command(args: RunArgs) -> i32 {
         run_id: args.run_id.clone().unwrap_or_else(new_run_id),
         trace: args.trace,
         step_times: None,
+        pss_at_step: None,
     };
     match run(&s, &opts) {
         Ok(outcome) => {

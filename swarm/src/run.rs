@@ -37,6 +37,10 @@ pub struct RunOptions {
     pub trace: bool,
     /// Have world-sim write each step's sense-to-act time there (`swarm bench`).
     pub step_times: Option<PathBuf>,
+    /// Sample the processes' PSS once at this step or the first after it, if the formation is
+    /// assigned by then (and at the end): `swarm bench`. None: not sampled, `RunOutcome::pss`
+    /// empty.
+    pub pss_at_step: Option<u64>,
 }
 
 /// A failure of the system (exit status 1), not of the formation.
@@ -105,8 +109,6 @@ pub const CLEANUP_WAIT: Duration = Duration::from_secs(2);
 const STARTUP_POLL: Duration = Duration::from_millis(10);
 /// How long the launcher waits on the truth event before checking on the processes.
 const POLL: Duration = Duration::from_millis(100);
-/// How often the processes' PSS is sampled once the formation is assigned.
-const PSS_EVERY: Duration = Duration::from_secs(1);
 
 /// Runs `s` to its end and writes the report.
 pub fn run(s: &Scenario, opts: &RunOptions) -> Result<RunOutcome, RunError> {
@@ -181,6 +183,7 @@ pub fn run(s: &Scenario, opts: &RunOptions) -> Result<RunOutcome, RunError> {
     // nothing here may change a run.
     let mut cleaner = (s.mode == Mode::Realtime).then(|| Cleaner::start(&opts.run_id));
     let mut pss = PssSamples::default();
+    let mut last_step = 0;
     let ended_by: String = 'run: loop {
         if termination_requested() {
             break "interrupted".into();
@@ -237,6 +240,7 @@ pub fn run(s: &Scenario, opts: &RunOptions) -> Result<RunOutcome, RunError> {
                 warned_gap = true;
             }
             last_truth = Some(t.step);
+            last_step = t.step;
             pending.push_back(Box::new(*t));
             seen_any = true;
         }
@@ -286,7 +290,8 @@ pub fn run(s: &Scenario, opts: &RunOptions) -> Result<RunOutcome, RunError> {
                 break 'run "duration".into();
             }
         }
-        if metrics.first_assigned_s.is_some() {
+        let pss_due = opts.pss_at_step.is_some_and(|k| last_step >= k);
+        if pss_due && metrics.first_assigned_s.is_some() && pss.taken == 0 {
             pss.sample(&children);
         }
         // Checked before this pass drained the buffers: whatever a child sent before it exited
@@ -312,8 +317,9 @@ pub fn run(s: &Scenario, opts: &RunOptions) -> Result<RunOutcome, RunError> {
         }
     };
     let peak_rss = children.peak_rss();
-    pss.at = None;
-    pss.sample(&children);
+    if opts.pss_at_step.is_some() {
+        pss.sample(&children);
+    }
     let pss = pss.largest;
     children.stop();
     bar.finish_and_clear();
@@ -433,23 +439,20 @@ fn progress_bar(s: &Scenario, show: bool) -> ProgressBar {
     bar
 }
 
-/// The largest PSS of each process of the run seen so far (name, bytes). Sampled as the run
-/// goes (once the formation is assigned, then every [`PSS_EVERY`]): the agents end with the
-/// run, as world-sim's last scan reaches them, and one that has ended has none left to read.
-/// A sample at 256 agents reads 256 smaps_rollup files, some 10 ms.
+/// The largest PSS of each process of the run sampled (name, bytes). Sampled during the run
+/// ([`RunOptions::pss_at_step`]) and at its end: the agents end with the run, as world-sim's
+/// last scan reaches them, and one that has ended has none left to read. Once only: a sample
+/// at 256 agents (256 smaps_rollup walks of some 1,500 mappings each) took about 100 ms of
+/// a CPU, and one a second raised the bench's p99 at 256 agents from 18 to 128 ms.
 #[derive(Default)]
 struct PssSamples {
     largest: Vec<(String, u64)>,
-    at: Option<Instant>,
+    taken: usize,
 }
 
 impl PssSamples {
-    /// Takes a sample, unless one was taken less than [`PSS_EVERY`] ago.
     fn sample(&mut self, children: &Children) {
-        if self.at.is_some_and(|t| t.elapsed() < PSS_EVERY) {
-            return;
-        }
-        self.at = Some(Instant::now());
+        self.taken += 1;
         for (n, b) in children.memory("smaps_rollup", "Pss:") {
             match self.largest.iter_mut().find(|(m, _)| *m == n) {
                 Some(e) => e.1 = e.1.max(b),

@@ -100,6 +100,8 @@ pub fn measure(
         run_id: run_id.to_string(),
         trace: false,
         step_times: Some(times.clone()),
+        // After the start-up, when the bench's figures begin.
+        pss_at_step: Some(MIN_SKIPPED_STEPS as u64),
     };
     let outcome = run(&s, &opts).map_err(|e| e.to_string())?;
     if let Some(why) = outcome.crashed {
@@ -192,6 +194,7 @@ pub fn realtime(
         run_id: run_id.to_string(),
         trace: false,
         step_times: None,
+        pss_at_step: None,
     };
     let outcome = run(&s, &opts).map_err(|e| e.to_string())?;
     if let Some(why) = outcome.crashed {
