@@ -442,8 +442,9 @@ fn progress_bar(s: &Scenario, show: bool) -> ProgressBar {
 /// The largest PSS of each process of the run sampled (name, bytes). Sampled during the run
 /// ([`RunOptions::pss_at_step`]) and at its end: the agents end with the run, as world-sim's
 /// last scan reaches them, and one that has ended has none left to read. Once only: a sample
-/// at 256 agents (256 smaps_rollup walks of some 1,500 mappings each) took about 100 ms of
-/// a CPU, and one a second raised the bench's p99 at 256 agents from 18 to 128 ms.
+/// at 256 agents (256 smaps_rollup walks of some 1,600 mappings each) takes about 0.2 s of
+/// CPU, 0.9 ms a file: sampled every second, a 4 s bench run at 256 agents had a p99 of 128
+/// ms (20-56 ms without).
 #[derive(Default)]
 struct PssSamples {
     largest: Vec<(String, u64)>,
