@@ -183,7 +183,6 @@ pub fn run(s: &Scenario, opts: &RunOptions) -> Result<RunOutcome, RunError> {
     // nothing here may change a run.
     let mut cleaner = (s.mode == Mode::Realtime).then(|| Cleaner::start(&opts.run_id));
     let mut pss = PssSamples::default();
-    let mut last_step = 0;
     let ended_by: String = 'run: loop {
         if termination_requested() {
             break "interrupted".into();
@@ -240,7 +239,6 @@ pub fn run(s: &Scenario, opts: &RunOptions) -> Result<RunOutcome, RunError> {
                 warned_gap = true;
             }
             last_truth = Some(t.step);
-            last_step = t.step;
             pending.push_back(Box::new(*t));
             seen_any = true;
         }
@@ -290,7 +288,9 @@ pub fn run(s: &Scenario, opts: &RunOptions) -> Result<RunOutcome, RunError> {
                 break 'run "duration".into();
             }
         }
-        let pss_due = opts.pss_at_step.is_some_and(|k| last_step >= k);
+        let pss_due = opts
+            .pss_at_step
+            .is_some_and(|k| last_truth.is_some_and(|l| l >= k));
         if pss_due && metrics.first_assigned_s.is_some() && pss.taken == 0 {
             pss.sample(&children);
         }
@@ -570,7 +570,8 @@ impl Children {
     fn peak_rss(&self) -> Vec<(String, u64)> {
         let mut out = self.exited_peaks.clone();
         let running = self.memory("status", "VmHWM:");
-        for (n, c) in &self.procs {
+        let noted = |n: &String| self.exited_peaks.iter().any(|(e, _)| e == n);
+        for (n, c) in self.procs.iter().filter(|(n, _)| !noted(n)) {
             let peak = running
                 .iter()
                 .find(|(r, _)| r == n)
