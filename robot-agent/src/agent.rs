@@ -524,7 +524,7 @@ impl Agent {
             ..Bids::default()
         };
         let Some(own) = self.own else {
-            return (self.cfg.round_timeout_steps > 1).then_some(out);
+            return self.cfg.rounds_wait_for_answers().then_some(out);
         };
         for a in self.formation.bidding() {
             let code = a.kind.code();
@@ -581,7 +581,7 @@ impl Agent {
                 _ => {}
             }
         }
-        (out.count > 0 || self.cfg.round_timeout_steps > 1).then_some(out)
+        (out.count > 0 || self.cfg.rounds_wait_for_answers()).then_some(out)
     }
 
     /// Whether the FP these errors point at is free as far as this robot's scan shows: no

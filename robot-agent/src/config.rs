@@ -93,6 +93,12 @@ impl AgentConfig {
         2.0 * self.max_wheel_speed_mps / self.wheel_base_m
     }
 
+    /// Whether a round waits for every expected answer (realtime), rather than closing at the
+    /// next step whoever answered (lockstep): only then is an answer without a bid of use.
+    pub fn rounds_wait_for_answers(&self) -> bool {
+        self.round_timeout_steps > 1
+    }
+
     /// Clamps a command into the wheel limits (keeping the curve) and to finite values.
     pub fn limit(&self, v_mps: f64, omega_radps: f64) -> (f64, f64) {
         if !v_mps.is_finite() || !omega_radps.is_finite() {

@@ -582,25 +582,30 @@ impl Children {
         out
     }
 
-    /// Notes the peak of every child that has exited and is about to be reaped.
-    fn note_exited_peaks(&mut self) {
-        for (n, c) in &self.procs {
-            if let Some(b) = launch::exited_peak_rss(c.id()) {
-                if !self.exited_peaks.iter().any(|(e, _)| e == n) {
-                    self.exited_peaks.push((n.clone(), b));
-                }
-            }
-        }
+    /// How child `k` ended, if it has, reaped; its peak memory noted first (a reaped child has
+    /// no figures left, one not yet reaped still has the kernel's).
+    fn reap_if_exited(&mut self, k: usize) -> Option<String> {
+        let (name, c) = &mut self.procs[k];
+        let peak = launch::exited_peak_rss(c.id());
+        let how = match c.try_wait() {
+            Ok(None) => return None,
+            Ok(Some(status)) => status.to_string(),
+            Err(e) => e.to_string(),
+        };
+        self.exited_peaks.extend(peak.map(|b| (name.clone(), b)));
+        Some(how)
     }
 
     /// An agent that has exited on its own (reaped and forgotten): its robot, and how.
     fn exited_agent(&mut self) -> Option<(usize, String)> {
-        self.note_exited_peaks();
-        let k = self.procs.iter_mut().position(|(n, c)| {
-            n.starts_with("robot-agent ") && !matches!(c.try_wait(), Ok(None))
+        let (k, how) = (0..self.procs.len()).find_map(|k| {
+            let agent = self.procs[k].0.starts_with("robot-agent ");
+            agent
+                .then(|| self.reap_if_exited(k))
+                .flatten()
+                .map(|how| (k, how))
         })?;
-        let (name, mut c) = self.procs.remove(k);
-        let how = c.wait().map_or_else(|e| e.to_string(), |s| s.to_string());
+        let (name, _) = self.procs.remove(k);
         let robot = name
             .trim_start_matches("robot-agent ")
             .parse()
@@ -610,11 +615,9 @@ impl Children {
 
     /// The first process that has exited on its own, if any, and how.
     fn exited(&mut self) -> Option<(String, String)> {
-        self.note_exited_peaks();
-        self.procs.iter_mut().find_map(|(n, c)| match c.try_wait() {
-            Ok(None) => None,
-            Ok(Some(status)) => Some((n.clone(), status.to_string())),
-            Err(e) => Some((n.clone(), e.to_string())),
+        (0..self.procs.len()).find_map(|k| {
+            self.reap_if_exited(k)
+                .map(|how| (self.procs[k].0.clone(), how))
         })
     }
 

@@ -81,6 +81,19 @@ pub fn wait_with_watchdog(mut child: Child, watchdog: Duration) -> Output {
     }
 }
 
+/// Ctrl-C to a `swarm` child: SIGINT, then its end (a minute at most); it must exit 130, as an
+/// interrupted sweep or bench does. Its stderr.
+pub fn interrupt(child: Child) -> String {
+    // SAFETY: sends a signal to our own child's pid, which it still holds (not yet reaped).
+    unsafe {
+        libc::kill(child.id() as i32, libc::SIGINT);
+    }
+    let o = wait_with_watchdog(child, Duration::from_secs(60));
+    let stderr = String::from_utf8_lossy(&o.stderr).into_owned();
+    assert_eq!(o.status.code(), Some(130), "{stderr}");
+    stderr
+}
+
 /// `swarm run SCENARIO --out OUT --run-id ID --quiet EXTRA...`, expected to exit 0; its report.
 pub fn run_report(scenario: &str, tag: &str, extra: &[&str]) -> (Value, String, PathBuf) {
     let (id, out) = unique(tag);

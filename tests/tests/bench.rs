@@ -3,8 +3,8 @@
 
 use std::time::{Duration, Instant};
 use swarm_tests::{
-    bin_dir, leftovers_of_runs, processes_with, read_json, root, run_report, start_swarm, swarm,
-    unique, wait_with_watchdog,
+    bin_dir, interrupt, leftovers_of_runs, processes_with, read_json, root, run_report,
+    start_swarm, swarm, unique,
 };
 
 #[test]
@@ -148,12 +148,7 @@ fn an_interrupted_bench_writes_nothing_and_leaves_nothing() {
         processes_with(&format!("{loop_id} ")).len() >= 3,
         "the loop's agents never started"
     );
-    unsafe {
-        libc::kill(child.id() as i32, libc::SIGINT);
-    }
-    let o = wait_with_watchdog(child, Duration::from_secs(60));
-    let stderr = String::from_utf8_lossy(&o.stderr);
-    assert_eq!(o.status.code(), Some(130), "{stderr}");
+    let stderr = interrupt(child);
     assert!(stderr.contains("bench interrupted"), "{stderr}");
     assert!(
         !out.join("bench.json").exists(),

@@ -4,7 +4,7 @@
 use serde_json::Value;
 use std::time::{Duration, Instant};
 use swarm_tests::{
-    leftovers_of_runs, processes_with, read_json, start_swarm, swarm, unique, wait_with_watchdog,
+    interrupt, leftovers_of_runs, processes_with, read_json, start_swarm, swarm, unique,
 };
 
 #[test]
@@ -135,12 +135,7 @@ fn an_interrupted_sweep_keeps_the_finished_trials_and_leaves_nothing() {
         }
         std::thread::sleep(Duration::from_millis(50));
     }
-    unsafe {
-        libc::kill(child.id() as i32, libc::SIGINT);
-    }
-    let o = wait_with_watchdog(child, Duration::from_secs(60));
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert_eq!(o.status.code(), Some(130), "{err}");
+    let err = interrupt(child);
     assert!(err.contains("interrupted"), "{err}");
     let doc = read_json(&json);
     assert_eq!(doc["complete"], false);

@@ -29,8 +29,9 @@ pub struct LoopResult {
     pub steps: usize,
 }
 
-/// The run's processes whose peak resident memory the bench reports (the launcher runs in the
-/// bench's own process, beside the other measurements, so its peak is not the run's).
+/// The run's processes whose peak resident memory the bench reports, the agents first (the
+/// launcher runs in the bench's own process, beside the other measurements, so its peak is
+/// not the run's).
 pub const PROCESSES: [&str; 3] = ["robot-agent", "world-sim", "tracker-emulator"];
 
 /// The largest of the figures `of` gives for processes of binary `binary` (named `binary`,
@@ -124,14 +125,12 @@ pub fn measure(
         .map_or(0, |t| (t / s.dt_s).round() as usize);
     let skip = elected.max(MIN_SKIPPED_STEPS);
     let sense_to_act = steady(ns, skip);
-    let (agent_rss_bytes, agent_pss_bytes) = (
-        largest_of(&outcome.peak_rss, "robot-agent"),
-        largest_of(&outcome.pss, "robot-agent"),
-    );
-    let peak_rss_bytes = PROCESSES
+    let peak_rss_bytes: Vec<(&str, u64)> = PROCESSES
         .iter()
         .map(|&p| (p, largest_of(&outcome.peak_rss, p)))
         .collect();
+    let agent_rss_bytes = peak_rss_bytes[0].1; // PROCESSES begins with robot-agent
+    let agent_pss_bytes = largest_of(&outcome.pss, "robot-agent");
     // The same loop over sockets, as many steps (the agents read the scenario from a file).
     let scenario_path = dir.join("scenario.toml");
     std::fs::write(&scenario_path, open_field(n, duration_s, 0.02, "lockstep"))
