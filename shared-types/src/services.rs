@@ -30,10 +30,10 @@ const NON_AGENTS: usize = 4;
 pub const TRUTH_BUFFER: usize = 64;
 /// Most agents sending flags at one step, beyond 64 agents (see [`Run::flag_turns`]).
 pub const FLAG_GROUP: usize = 32;
-/// Most agents on one flags service (see [`Run::flags`]).
-pub const FLAG_SERVICE_SIZE: usize = 16;
+/// Most agents on one flags service (see [`Run::flags`]): a turn's (32 at 256 agents).
+pub const FLAG_SERVICE_SIZE: usize = 32;
 /// Most agents on one bids service (see [`Run::bids`]).
-pub const BID_GROUP: usize = 16;
+pub const BID_GROUP: usize = 64;
 /// A flags publisher's name is this and its robot's index ([`Run::flags_publisher_name`]).
 const FLAGS_PUBLISHER_PREFIX: &str = "agent-";
 /// Connections of departed publishers a subscriber drains (at least its borrowed samples,
@@ -291,8 +291,14 @@ impl Run {
     /// `swarm/bids/<group>`: FP-assignment bids of the robots of group `group`
     /// ([`Run::bid_group_of`]); every agent subscribes to every group's. In a round every
     /// unassigned robot bids, and iceoryx2's receive looks through a service's publishers from
-    /// the first for each sample: P bids on one service cost about P^2 / 2 looks, at 256
-    /// robots 3 ms an agent-step, which kept a realtime election from ever ending.
+    /// the first for each sample: P bids on one service cost about P^2 / 2 looks. With all 256
+    /// on one service that was 3 ms an agent-step and kept a realtime election from ending.
+    /// With 64 a service it costs no more than with 16 (256 agents: as many missed deadlines
+    /// in realtime, lockstep steps no slower): what is dear is the first look at each
+    /// publisher a step, a line in memory another CPU wrote, not the looks again after it.
+    /// Each service costs every agent memory of its own: its dynamic config, and the departed
+    /// publishers' slots of its subscriber. 4 services of 64 instead of 16 of 16 (and 8 flags
+    /// services instead of 16) took 1.5 MB off an agent at 256 agents.
     pub fn bids(&self, node: &Node<Svc>, group: usize) -> Result<PubSub<Bids>, OpenError> {
         self.pubsub(
             node,
@@ -358,7 +364,8 @@ impl Run {
     /// [`Run::flag_service_of`] puts there; every agent subscribes to every one. A turn's
     /// senders are spread over services of at most [`FLAG_SERVICE_SIZE`]: a receive looks
     /// through a service's publishers from the first for each sample, so draining P flags
-    /// from one service costs about P^2 / 2 looks (64 agents on one: a fifth of their time).
+    /// from one service costs about P^2 / 2 looks (64 agents on one: a fifth of their time;
+    /// 32 cost no more than 2 of 16, and each service costs memory, see [`Run::bids`]).
     pub fn flags(&self, node: &Node<Svc>, service: usize) -> Result<PubSub<Flags>, OpenError> {
         self.pubsub(
             node,
@@ -441,16 +448,16 @@ mod tests {
     }
 
     #[test]
-    fn bids_go_on_a_service_for_every_16_robots() {
+    fn bids_go_on_a_service_for_every_64_robots() {
         assert_eq!(Run::new("t", 3).bid_groups(), 1);
-        assert_eq!(Run::new("t", 16).bid_groups(), 1);
-        assert_eq!(Run::new("t", 17).bid_groups(), 2);
+        assert_eq!(Run::new("t", 64).bid_groups(), 1);
+        assert_eq!(Run::new("t", 65).bid_groups(), 2);
         let run = Run::new("t", 256);
-        assert_eq!(run.bid_groups(), 16);
-        assert_eq!(run.bid_group_of(15), 0);
-        assert_eq!(run.bid_group_of(16), 1);
-        assert_eq!(run.bid_group_of(255), 15);
-        for g in 0..16 {
+        assert_eq!(run.bid_groups(), 4);
+        assert_eq!(run.bid_group_of(63), 0);
+        assert_eq!(run.bid_group_of(64), 1);
+        assert_eq!(run.bid_group_of(255), 3);
+        for g in 0..4 {
             assert_eq!(
                 (0..256).filter(|&r| run.bid_group_of(r) == g).count(),
                 BID_GROUP
@@ -486,8 +493,8 @@ mod tests {
     }
 
     #[test]
-    fn a_turns_senders_are_spread_over_services_of_16() {
-        for (agents, services) in [(3, 1), (16, 1), (17, 2), (64, 4), (65, 6), (256, 16)] {
+    fn a_turns_senders_are_spread_over_services_of_32() {
+        for (agents, services) in [(3, 1), (32, 1), (33, 2), (64, 2), (65, 3), (256, 8)] {
             let run = Run::new("t", agents);
             assert_eq!(run.flag_services(), services, "{agents} agents");
             let mut members = vec![0; services];
@@ -500,17 +507,18 @@ mod tests {
                 .iter()
                 .all(|&m| (1..=FLAG_SERVICE_SIZE).contains(&m)));
         }
-        // 64 agents, one turn: robots 0-15 on service 0, 16-31 on 1, and so on.
+        // 64 agents, one turn: robots 0-31 on service 0, 32-63 on 1.
         let run = Run::new("t", 64);
-        assert_eq!(run.flag_service_of(15), 0);
-        assert_eq!(run.flag_service_of(16), 1);
-        assert_eq!(run.flag_service_of(63), 3);
-        // 256 agents: turn 0 is robots 0, 8, 16, ..: 0-120 on service 0, 128-248 on 1.
+        assert_eq!(run.flag_service_of(31), 0);
+        assert_eq!(run.flag_service_of(32), 1);
+        assert_eq!(run.flag_service_of(63), 1);
+        // 256 agents: turn 0 is robots 0, 8, 16, .. 248, all on service 0; turn 7 (robots 1,
+        // 9, ..) on service 7.
         let run = Run::new("t", 256);
-        assert_eq!(run.flag_services_of_turn(0), 0..2);
-        assert_eq!(run.flag_service_of(120), 0);
-        assert_eq!(run.flag_service_of(128), 1);
-        assert_eq!(run.flag_services_of_turn(7), 14..16);
-        assert_eq!(run.flag_service_of(1), 14);
+        assert_eq!(run.flag_services_of_turn(0), 0..1);
+        assert_eq!(run.flag_service_of(0), 0);
+        assert_eq!(run.flag_service_of(248), 0);
+        assert_eq!(run.flag_services_of_turn(7), 7..8);
+        assert_eq!(run.flag_service_of(1), 7);
     }
 }
