@@ -95,21 +95,36 @@ mod tests {
 
     #[test]
     fn a_wait_of_under_a_microsecond_returns() {
+        use iceoryx2::prelude::{MessagingPattern, ServiceName};
+        use iceoryx2::service::Service;
+        let run = Run::new(format!("t{}-short-wait", std::process::id()), 1);
+        let name = run.name("tracker/wake");
         // With a watchdog: the wait it guards against blocks for ever.
         let (done, finished) = channel();
         std::thread::spawn(move || {
-            let run = Run::new(format!("t{}-short-wait", std::process::id()), 1);
-            let node = create_node(&run.run_id, "waiter").expect("node");
-            let event = run.tracker_wake(&node).expect("event");
-            let listener = event.listener_builder().create().expect("listener");
-            for ns in [0, 1, 500, 999, 1_000, 20_000] {
-                let _ = wait_at_most(&listener, Duration::from_nanos(ns));
+            {
+                let node = create_node(&run.run_id, "waiter").expect("node");
+                let event = run.tracker_wake(&node).expect("event");
+                let listener = event.listener_builder().create().expect("listener");
+                for ns in [0, 1, 500, 999, 1_000, 20_000] {
+                    let _ = wait_at_most(&listener, Duration::from_nanos(ns));
+                }
             }
+            // Told only once the ports, the service and the node are gone: the test process
+            // may end as soon as it hears, and a thread ended in its drops left the service's
+            // files in /dev/shm behind.
             let _ = done.send(());
         });
         assert!(
             finished.recv_timeout(Duration::from_secs(60)).is_ok(),
             "a wait of under 1 us blocked"
+        );
+        let name = ServiceName::new(&name).expect("a service name");
+        let config = crate::services::config();
+        assert_eq!(
+            crate::services::Svc::does_exist(&name, &config, MessagingPattern::Event).ok(),
+            Some(false),
+            "the test's service is left behind"
         );
     }
 }
