@@ -291,7 +291,7 @@ pub fn run(s: &Scenario, opts: &RunOptions) -> Result<RunOutcome, RunError> {
         let pss_due = opts
             .pss_at_step
             .is_some_and(|k| last_truth.is_some_and(|l| l >= k));
-        if pss_due && metrics.first_assigned_s.is_some() && pss.taken == 0 {
+        if pss_due && metrics.first_assigned_s.is_some() && !pss.taken {
             pss.sample(&children);
         }
         // Checked before this pass drained the buffers: whatever a child sent before it exited
@@ -448,12 +448,13 @@ fn progress_bar(s: &Scenario, show: bool) -> ProgressBar {
 #[derive(Default)]
 struct PssSamples {
     largest: Vec<(String, u64)>,
-    taken: usize,
+    /// A sample has been taken.
+    taken: bool,
 }
 
 impl PssSamples {
     fn sample(&mut self, children: &Children) {
-        self.taken += 1;
+        self.taken = true;
         for (n, b) in children.memory("smaps_rollup", "Pss:") {
             match self.largest.iter_mut().find(|(m, _)| *m == n) {
                 Some(e) => e.1 = e.1.max(b),
@@ -599,11 +600,10 @@ impl Children {
     /// An agent that has exited on its own (reaped and forgotten): its robot, and how.
     fn exited_agent(&mut self) -> Option<(usize, String)> {
         let (k, how) = (0..self.procs.len()).find_map(|k| {
-            let agent = self.procs[k].0.starts_with("robot-agent ");
-            agent
-                .then(|| self.reap_if_exited(k))
-                .flatten()
-                .map(|how| (k, how))
+            if !self.procs[k].0.starts_with("robot-agent ") {
+                return None;
+            }
+            self.reap_if_exited(k).map(|how| (k, how))
         })?;
         let (name, _) = self.procs.remove(k);
         let robot = name
