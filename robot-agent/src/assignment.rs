@@ -142,7 +142,14 @@ impl Assignment {
         self.cost_of_fp.iter().sum()
     }
 
-    /// The FPs open for bids in this round.
+    /// The FPs open for bids in this round: every unassigned FP whose LLs all have robots.
+    ///
+    /// The paper assigns the FPs one by one in their order. An FP opens here as soon as its
+    /// LLs have robots, not only once every FP before it has one, and a round's FPs are
+    /// resolved in order: the same result unless one robot is the cheapest both for an FP and
+    /// for a later one that opened before it, and far fewer rounds in a lattice (256 robots:
+    /// 48 rounds instead of 93; right-angled rows, 63 instead of 236). Up to 10 robots the
+    /// rounds are the paper's.
     pub fn open_fps(&self) -> Vec<usize> {
         match self.phase {
             Phase::ElectLeader => vec![0],
@@ -152,18 +159,10 @@ impl Assignment {
                 .collect(),
             Phase::Assigning => {
                 let assigned = |fp: usize| self.robot_of_fp[fp].is_some();
-                let mut open = Vec::new();
-                for fp in 0..self.shape.len() {
-                    if assigned(fp) {
-                        continue;
-                    }
-                    if self.shape.fps[fp].lls.iter().all(|&l| assigned(l)) {
-                        open.push(fp);
-                    } else {
-                        break;
-                    }
-                }
-                open
+                (0..self.shape.len())
+                    .filter(|&fp| !assigned(fp))
+                    .filter(|&fp| self.shape.fps[fp].lls.iter().all(|&l| assigned(l)))
+                    .collect()
             }
         }
     }
@@ -226,7 +225,7 @@ impl Assignment {
                             .map(|b| (b.robot, b.cost_m))
                     };
                     let Some(winner) = lowest_bid(offers(), |r| !taken(r)) else {
-                        break;
+                        continue;
                     };
                     self.robot_of_fp[fp] = Some(winner);
                     self.cost_of_fp[fp] = offers().find(|o| o.0 == winner).map_or(0.0, |o| o.1);
@@ -494,15 +493,68 @@ mod tests {
                 .collect::<Vec<_>>(),
         );
         assert_eq!(line.open_fps(), vec![1]);
-        // Equilateral of 6: FP1 first; then FP2 (LLs 0, 1); then FP3, FP4 (LLs in rows 0-1) and
-        // FP5 (LLs 2, 4) must wait for FP4.
+        // Equilateral of 6: FP1 first; then FP2 (LLs 0, 1); then FP3, FP4 (LLs 1, 2), while
+        // FP5 (LLs 2, 4) waits for FP4.
         let mut a = elected(6, 0);
         a.resolve(&[bid(1, 1, 0.0)]);
         assert_eq!(a.open_fps(), vec![2]);
         a.resolve(&[bid(2, 2, 0.0)]);
-        let open = a.open_fps();
-        assert_eq!(open[0], 3);
-        assert!(!open.contains(&5) || a.shape.fps[5].lls.iter().all(|&l| l < 3));
+        assert_eq!(a.shape.fps[5].lls, vec![2, 4]);
+        assert_eq!(a.open_fps(), vec![3, 4]);
+    }
+
+    #[test]
+    fn up_to_ten_robots_the_fps_open_in_the_papers_order() {
+        // Each round every open FP is taken: the open FPs are always the next ones in order.
+        for kind in ShapeKind::ALL {
+            for n in 2..=10 {
+                let mut a = Assignment::with_leader(kind, 0.36, n, 0);
+                while a.phase != Phase::Done {
+                    let open = a.open_fps();
+                    let next = a.robot_of_fp.iter().position(Option::is_none).unwrap();
+                    assert_eq!(
+                        open,
+                        (next..next + open.len()).collect::<Vec<_>>(),
+                        "{kind:?} {n}"
+                    );
+                    let bids: Vec<Bid> = open
+                        .iter()
+                        .map(|&fp| Bid {
+                            shape: kind,
+                            ..bid(fp, fp, 0.0)
+                        })
+                        .collect();
+                    assert!(a.resolve(&bids));
+                }
+            }
+        }
+        // From 11 robots on, not: FP10 (LLs 6, 7) opens beside FP8, before FP9 (LLs 5, 8).
+        let mut a = Assignment::with_leader(ShapeKind::Equilateral, 0.36, 11, 0);
+        for fp in 1..8 {
+            a.robot_of_fp[fp] = Some(fp);
+        }
+        assert_eq!(a.open_fps(), vec![8, 10]);
+    }
+
+    #[test]
+    fn a_fp_opens_once_its_leaders_are_assigned_whatever_comes_before_it() {
+        // Equilateral of 12, rows 0 | 1 2 | 3 4 5 | 6 7 8 9 | 10 11. FPs 0-7 taken: FP8 (LLs
+        // 4, 5) and FP10, FP11 (LLs 6, 7) are open; FP9 (LLs 5, 8) waits for FP8. In the
+        // paper's one-by-one order FP10 and FP11 would wait for FP9 too.
+        let mut a = elected(12, 0);
+        for fp in 1..8 {
+            a.robot_of_fp[fp] = Some(fp);
+        }
+        assert_eq!(a.shape.fps[9].lls, vec![5, 8]);
+        assert_eq!(a.shape.fps[10].lls, vec![6, 7]);
+        assert_eq!(a.open_fps(), vec![8, 10, 11]);
+        // Resolved in FP order; an FP without a bid stays open and does not hold up the next.
+        // Robot 8 is the cheapest for FP10 and FP11: FP10, the earlier, takes it.
+        assert!(a.resolve(&[bid(8, 10, 0.1), bid(8, 11, 0.05), bid(9, 11, 0.2)]));
+        assert_eq!(a.robot_of_fp[8], None);
+        assert_eq!(a.robot_of_fp[10], Some(8));
+        assert_eq!(a.robot_of_fp[11], Some(9));
+        assert_eq!(a.open_fps(), vec![8]);
     }
 
     #[test]
