@@ -264,6 +264,17 @@ pub fn stop_all(children: &mut [Child], grace: Duration) {
 /// (the kernel's `ru_maxrss`): a process that ends at the run's end (the tracker, as soon as
 /// world-sim has) has no /proc figures left. Leaves the child to be reaped (`WNOWAIT`).
 pub fn exited_peak_rss(pid: u32) -> Option<u64> {
+    peak_rss_by_waitid(pid, libc::WNOHANG)
+}
+
+/// The peak resident memory of child `pid`, bytes, once it has exited: waits for that. Only
+/// for a child on its way out (its memory already gone from /proc, not yet a zombie), which
+/// takes microseconds. Leaves the child to be reaped.
+pub fn exiting_peak_rss(pid: u32) -> Option<u64> {
+    peak_rss_by_waitid(pid, 0)
+}
+
+fn peak_rss_by_waitid(pid: u32, flags: libc::c_int) -> Option<u64> {
     // SAFETY: waitid with pointers to two zeroed structs of the kernel's layout; it only
     // writes them. Linux's waitid takes the rusage that glibc's wrapper leaves out.
     unsafe {
@@ -274,7 +285,7 @@ pub fn exited_peak_rss(pid: u32) -> Option<u64> {
             libc::P_PID,
             pid as libc::id_t,
             &mut info as *mut libc::siginfo_t,
-            libc::WEXITED | libc::WNOHANG | libc::WNOWAIT,
+            libc::WEXITED | libc::WNOWAIT | flags,
             &mut usage as *mut libc::rusage,
         );
         (r == 0 && info.si_pid() != 0).then(|| usage.ru_maxrss.max(0) as u64 * 1024)
@@ -311,6 +322,19 @@ mod tests {
         // Left to be reaped: its status is still there.
         assert!(done.wait().expect("reaped").success());
         assert_eq!(exited_peak_rss(done.id()), None, "reaped");
+    }
+
+    #[test]
+    fn an_exiting_childs_peak_memory_is_waited_for_and_it_can_still_be_reaped() {
+        let mut done = Command::new("true").spawn().expect("true starts");
+        let peak = exiting_peak_rss(done.id()).expect("it exits");
+        assert!((4096..1 << 30).contains(&peak), "{peak}");
+        assert!(done.wait().expect("reaped").success());
+        assert_eq!(
+            exiting_peak_rss(done.id()),
+            None,
+            "reaped: nothing to wait for"
+        );
     }
 
     #[test]

@@ -577,7 +577,11 @@ impl Children {
                 .iter()
                 .find(|(r, _)| r == n)
                 .map(|(_, b)| *b)
-                .or_else(|| launch::exited_peak_rss(c.id()));
+                .or_else(|| launch::exited_peak_rss(c.id()))
+                .or_else(|| match exiting(c.id()) {
+                    true => launch::exiting_peak_rss(c.id()),
+                    false => None,
+                });
             out.extend(peak.map(|b| (n.clone(), b)));
         }
         out
@@ -624,5 +628,34 @@ impl Children {
     fn stop(&mut self) {
         let mut cs: Vec<Child> = self.procs.drain(..).map(|(_, c)| c).collect();
         launch::stop_all(&mut cs, Duration::from_secs(2));
+    }
+}
+
+/// Whether our child `pid` is on its way out: /proc still shows it, but without its memory
+/// (the tracker ends as soon as world-sim has, and may be read in between). A child whose
+/// /proc cannot be read is not waited for.
+fn exiting(pid: u32) -> bool {
+    std::fs::read_to_string(format!("/proc/{pid}/status"))
+        .is_ok_and(|s| !s.lines().any(|l| l.starts_with("VmHWM:")))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::process::Command;
+
+    #[test]
+    fn a_child_is_exiting_once_its_memory_is_gone_until_it_is_reaped() {
+        let mut c = Command::new("sleep")
+            .arg("30")
+            .spawn()
+            .expect("sleep starts");
+        assert!(!exiting(c.id()), "running: its memory is in /proc");
+        c.kill().expect("killed");
+        // A zombie (not reaped yet) has no memory left to show.
+        launch::exiting_peak_rss(c.id()).expect("it exits");
+        assert!(exiting(c.id()), "a zombie");
+        c.wait().expect("reaped");
+        assert!(!exiting(c.id()), "reaped: no /proc entry, not waited for");
     }
 }
