@@ -578,9 +578,12 @@ impl Children {
                 .find(|(r, _)| r == n)
                 .map(|(_, b)| *b)
                 .or_else(|| launch::exited_peak_rss(c.id()))
-                .or_else(|| match exiting(c.id()) {
-                    true => launch::exiting_peak_rss(c.id()),
-                    false => None,
+                .or_else(|| {
+                    if exiting(c.id()) {
+                        launch::exiting_peak_rss(c.id())
+                    } else {
+                        None
+                    }
                 });
             out.extend(peak.map(|b| (n.clone(), b)));
         }
