@@ -189,11 +189,17 @@ pub fn run(s: &Scenario, opts: &RunOptions) -> Result<RunOutcome, RunError> {
         }
         // An agent that dies on its own is a robot that failed: the run goes on (world-sim
         // stops the robot at its deadline, the others rebuild). Any other process ends it.
-        while let Some(r) = children.exited_agent() {
-            let (robot, how) = r;
-            let t_s = metrics.sim_time_s;
-            metrics.record_failure(robot, t_s, &format!("its agent exited ({how})"));
-            cleaner.iter().for_each(Cleaner::ask);
+        // An agent also exits, cleanly, once world-sim has told it the run is over, and a
+        // launcher behind (woken every 16 steps, on a busy machine) may not have read that
+        // truth yet: a clean exit is a failure only if this pass's truth does not end the run.
+        let mut clean_exits = Vec::new();
+        while let Some((robot, how, clean)) = children.exited_agent() {
+            let exit = (robot, how, metrics.sim_time_s);
+            if clean {
+                clean_exits.push(exit);
+            } else {
+                agent_failed(&mut metrics, cleaner.as_ref(), exit);
+            }
         }
         let exited = children.exited();
         if wait_failed(truth_event.timed_wait(|_| {}, POLL)) {
@@ -287,6 +293,9 @@ pub fn run(s: &Scenario, opts: &RunOptions) -> Result<RunOutcome, RunError> {
             if t.step + 1 >= max_steps {
                 break 'run "duration".into();
             }
+        }
+        for exit in clean_exits {
+            agent_failed(&mut metrics, cleaner.as_ref(), exit);
         }
         let pss_due = opts
             .pss_at_step
@@ -590,41 +599,43 @@ impl Children {
         out
     }
 
-    /// How child `k` ended, if it has, reaped; its peak memory noted first (a reaped child has
-    /// no figures left, one not yet reaped still has the kernel's).
-    fn reap_if_exited(&mut self, k: usize) -> Option<String> {
+    /// How child `k` ended, if it has, reaped, and whether with status 0; its peak memory
+    /// noted first (a reaped child has no figures left, one not yet reaped still has the
+    /// kernel's).
+    fn reap_if_exited(&mut self, k: usize) -> Option<(String, bool)> {
         let (name, c) = &mut self.procs[k];
         let peak = launch::exited_peak_rss(c.id());
-        let how = match c.try_wait() {
+        let ended = match c.try_wait() {
             Ok(None) => return None,
-            Ok(Some(status)) => status.to_string(),
-            Err(e) => e.to_string(),
+            Ok(Some(status)) => (status.to_string(), status.success()),
+            Err(e) => (e.to_string(), false),
         };
         self.exited_peaks.extend(peak.map(|b| (name.clone(), b)));
-        Some(how)
+        Some(ended)
     }
 
-    /// An agent that has exited on its own (reaped and forgotten): its robot, and how.
-    fn exited_agent(&mut self) -> Option<(usize, String)> {
-        let (k, how) = (0..self.procs.len()).find_map(|k| {
+    /// An agent that has exited on its own (reaped and forgotten): its robot, how, and
+    /// whether with status 0.
+    fn exited_agent(&mut self) -> Option<(usize, String, bool)> {
+        let (k, (how, clean)) = (0..self.procs.len()).find_map(|k| {
             if !self.procs[k].0.starts_with("robot-agent ") {
                 return None;
             }
-            self.reap_if_exited(k).map(|how| (k, how))
+            self.reap_if_exited(k).map(|ended| (k, ended))
         })?;
         let (name, _) = self.procs.remove(k);
         let robot = name
             .trim_start_matches("robot-agent ")
             .parse()
             .unwrap_or(usize::MAX);
-        Some((robot, how))
+        Some((robot, how, clean))
     }
 
     /// The first process that has exited on its own, if any, and how.
     fn exited(&mut self) -> Option<(String, String)> {
         (0..self.procs.len()).find_map(|k| {
             self.reap_if_exited(k)
-                .map(|how| (self.procs[k].0.clone(), how))
+                .map(|(how, _)| (self.procs[k].0.clone(), how))
         })
     }
 
@@ -632,6 +643,14 @@ impl Children {
         let mut cs: Vec<Child> = self.procs.drain(..).map(|(_, c)| c).collect();
         launch::stop_all(&mut cs, Duration::from_secs(2));
     }
+}
+
+/// An agent that exited on its own, (robot, how, when in s), recorded as a failed robot; in
+/// realtime the cleaner removes its ports, so that the others see it gone.
+fn agent_failed(metrics: &mut Metrics, cleaner: Option<&Cleaner>, exit: (usize, String, f64)) {
+    let (robot, how, t_s) = exit;
+    metrics.record_failure(robot, t_s, &format!("its agent exited ({how})"));
+    cleaner.iter().for_each(|c| c.ask());
 }
 
 /// Whether our child `pid` is on its way out: /proc still shows it, but without its memory
