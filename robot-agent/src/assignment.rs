@@ -154,14 +154,14 @@ impl Assignment {
         match self.phase {
             Phase::ElectLeader => vec![0],
             Phase::Done => vec![],
-            Phase::Assigning if self.global => (0..self.shape.len())
-                .filter(|&fp| self.robot_of_fp[fp].is_none())
-                .collect(),
+            // After the FL failed (`global`) every unassigned FP at once.
             Phase::Assigning => {
                 let assigned = |fp: usize| self.robot_of_fp[fp].is_some();
                 (0..self.shape.len())
                     .filter(|&fp| !assigned(fp))
-                    .filter(|&fp| self.shape.fps[fp].lls.iter().all(|&l| assigned(l)))
+                    .filter(|&fp| {
+                        self.global || self.shape.fps[fp].lls.iter().all(|&l| assigned(l))
+                    })
                     .collect()
             }
         }
