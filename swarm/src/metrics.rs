@@ -66,6 +66,8 @@ pub struct Metrics {
     /// itself sent late (world-sim's counts).
     pub missed_commands: u64,
     pub late_steps: u64,
+    /// Realtime: simulated time behind the wall clock at the end, s (world-sim's figure).
+    pub behind_wall_clock_s: f64,
     pub events: Vec<Event>,
     dev_sum: f64,
     dev_count: u64,
@@ -123,6 +125,7 @@ impl Metrics {
             collisions: 0,
             missed_commands: 0,
             late_steps: 0,
+            behind_wall_clock_s: 0.0,
             events: vec![],
             dev_sum: 0.0,
             dev_count: 0,

@@ -55,6 +55,7 @@ pub fn report(m: &Metrics, f: &RunFacts) -> Value {
         "collisions": m.collisions,
         "missed_step_deadlines": m.missed_commands,
         "late_world_steps": m.late_steps,
+        "behind_wall_clock_s": m.behind_wall_clock_s,
         "course_time_s": opt(m.arrived_s),
         "regeneration_time_s": opt(m.regeneration_time_s),
         "recovery_time_s": opt(m.recovery_time_s()),

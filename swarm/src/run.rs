@@ -273,6 +273,7 @@ pub fn run(s: &Scenario, opts: &RunOptions) -> Result<RunOutcome, RunError> {
             }
             metrics.missed_commands = t.missed_commands_total;
             metrics.late_steps = t.late_steps_total;
+            metrics.behind_wall_clock_s = t.behind_wall_clock_s;
             metrics.observe(
                 t.step,
                 t.t_s,

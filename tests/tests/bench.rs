@@ -170,7 +170,7 @@ fn the_loop_over_sockets_drives_the_robots_as_a_run_does() {
     let (id, out) = unique("same-loop");
     std::fs::create_dir_all(&out).unwrap();
     let path = out.join("open-3.toml");
-    let text = swarm::bench::control_loop::open_field(3, 3.0, 0.02, "lockstep");
+    let text = shared_types::scenario::open_field(3, 3.0, 0.02, "lockstep");
     std::fs::write(&path, &text).unwrap();
     let (report, _, run_out) =
         run_report(&path.display().to_string(), "same-loop-run", &["--trace"]);

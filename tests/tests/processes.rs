@@ -277,9 +277,14 @@ fn a_run_suspended_and_resumed_goes_on_to_its_end() {
     exited_0(&o);
     let report = nothing_left_but_the_report(&id, &out);
     assert_eq!(report["ended_by"], "duration", "{report}");
-    // The pause is counted: world-sim's clock went on while it was stopped.
+    // The pause is counted: world-sim's clock went on while it was stopped (300 ms at least),
+    // and the run's simulated time is that much behind it.
     assert!(
         report["late_world_steps"].as_u64().unwrap() >= 1,
+        "{report}"
+    );
+    assert!(
+        report["behind_wall_clock_s"].as_f64().unwrap() >= 0.2,
         "{report}"
     );
 }

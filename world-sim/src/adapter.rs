@@ -7,7 +7,9 @@
 //! - realtime: step on the wall clock at dt (after the warm-up steps taken as in lockstep,
 //!   [`shared_types::msg::REALTIME_WARMUP_STEPS`]), woken by the clock alone, not by each
 //!   command; a late command keeps the last one, a command older than the deadline stops the
-//!   robot.
+//!   robot. A step whose scans went out after its period had ended (world-sim behind) is
+//!   late, and the clock goes on from its start: simulated time falls behind the wall clock
+//!   by the overrun instead of catching up with steps shorter than dt.
 
 use crate::kinematics::DriveLimits;
 use crate::lidar::{add_noise, LaserParams};
@@ -211,6 +213,7 @@ pub fn run(args: &ChildArgs) -> Result<(), WorldError> {
     let mut step_ns = StepTimes::new(args.step_times.clone(), max_steps as usize, clock0);
 
     for k in 0..=max_steps {
+        let begun = Instant::now();
         let t_s = k as f64 * s.dt_s;
         let end = k == max_steps;
         // A robot added at this step is in the world from this step's truth on, which tells
@@ -290,11 +293,18 @@ pub fn run(args: &ChildArgs) -> Result<(), WorldError> {
         answered.iter_mut().for_each(|a| *a = false);
         on_time.iter_mut().for_each(|a| *a = false);
         let step_start = Instant::now();
-        let wake_at = clock0 + dt.mul_f64((k + 1) as f64);
+        let mut wake_at = clock0 + dt.mul_f64((k + 1) as f64);
         let waiting = world_waits_for_commands(lockstep, k);
         let warming = waiting && !lockstep;
         if !waiting && step_start > wake_at {
             missed.late_steps += 1;
+            // Behind the clock: this step's period begins when the step did, as a realtime
+            // loop that overran goes on (ROS's Rate), rather than steps back to back until
+            // the clock is caught up, each giving its agents less than a period.
+            let from = begun.checked_sub(dt.mul_f64(k as f64)).unwrap_or(clock0);
+            missed.behind += from.saturating_duration_since(clock0);
+            clock0 = from;
+            wake_at = clock0 + dt.mul_f64((k + 1) as f64);
         }
         loop {
             if termination_requested() {
@@ -453,6 +463,8 @@ struct Deadlines {
     commands: u64,
     /// Steps whose scans went out after the step had ended.
     late_steps: u64,
+    /// How far the clock has moved on for late steps: simulated time behind the wall clock.
+    behind: Duration,
 }
 
 fn publish_truth(
@@ -475,6 +487,7 @@ fn publish_truth(
     t.contacts_total = world.contacts_total;
     t.missed_commands_total = missed.commands;
     t.late_steps_total = missed.late_steps;
+    t.behind_wall_clock_s = missed.behind.as_secs_f64();
     for (out, r) in t.robots.iter_mut().zip(&world.robots) {
         *out = RobotTruth {
             x_m: r.pose.x,

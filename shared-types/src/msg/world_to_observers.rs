@@ -56,6 +56,9 @@ pub struct Truth {
     /// Realtime: steps so far whose scans went out after the step had ended (world-sim
     /// itself behind the clock); 0 in lockstep.
     pub late_steps_total: u64,
+    /// Realtime: how far simulated time has fallen behind the wall clock so far, s (each late
+    /// step's overrun: the clock goes on from the late step's start); 0 in lockstep.
+    pub behind_wall_clock_s: f64,
     pub robots: [RobotTruth; MAX_ROBOTS],
 }
 
@@ -69,10 +72,11 @@ impl Default for Truth {
             contacts_total: 0,
             missed_commands_total: 0,
             late_steps_total: 0,
+            behind_wall_clock_s: 0.0,
             robots: [RobotTruth::default(); MAX_ROBOTS],
         }
     }
 }
 
 const _: () = assert!(core::mem::size_of::<RobotTruth>() == 48);
-const _: () = assert!(core::mem::size_of::<Truth>() == 48 + 48 * MAX_ROBOTS);
+const _: () = assert!(core::mem::size_of::<Truth>() == 56 + 48 * MAX_ROBOTS);

@@ -11,6 +11,7 @@ pub use overrides::apply_override;
 pub use schema::*;
 pub use validate::validate;
 
+use crate::shape::{Shape, ShapeKind};
 use core::fmt;
 
 /// What is wrong with a scenario: the key and what is allowed, on one line.
@@ -41,6 +42,23 @@ impl fmt::Display for ScenarioError {
 }
 
 impl std::error::Error for ScenarioError {}
+
+/// An open-field scenario of `n` robots standing at the FPs of an equilateral lattice behind
+/// the leader, driving straight for `duration_s` at a control period of `dt_s`, in `mode`
+/// ("lockstep" or "realtime").
+pub fn open_field(n: usize, duration_s: f64, dt_s: f64, mode: &str) -> String {
+    let shape = Shape::new(ShapeKind::Equilateral, n, 0.36);
+    let robots: String = shape
+        .ideal_m
+        .iter()
+        .map(|p| format!("[[robots]]\npose = [{:.3}, {:.3}, 0.0]\n", p.x, p.y))
+        .collect();
+    format!(
+        "name = \"bench-open-{n}\"\nseed = 1\nmode = \"{mode}\"\ndt_s = {dt_s}\nduration_s = {duration_s}\n\
+         [formation]\nshape = \"equilateral\"\nshapes = [\"equilateral\"]\nspeed_mps = 0.07\ndestination = [30.0, 0.0]\n\
+         [leader]\nwaypoints = [[0.0, 0.0], [30.0, 0.0]]\n{robots}"
+    )
+}
 
 /// Parses scenario text, applies `KEY=VALUE` overrides in order, fills defaults and validates.
 pub fn parse(text: &str, overrides: &[String]) -> Result<Scenario, ScenarioError> {

@@ -8,7 +8,6 @@ use super::socket_loop;
 use super::Percentiles;
 use crate::run::{run, RunOptions};
 use shared_types::scenario;
-use shared_types::shape::{Shape, ShapeKind};
 use std::path::Path;
 
 /// What one agent count came to.
@@ -53,32 +52,15 @@ fn steady(mut ns: Vec<u64>, skip: usize) -> Percentiles {
     Percentiles::of(&mut rest)
 }
 
-/// An open-field scenario of `n` robots standing at the FPs of an equilateral lattice behind
-/// the leader, driving straight for `duration_s` at a control period of `dt_s`, in `mode`
-/// ("lockstep" or "realtime").
-pub fn open_field(n: usize, duration_s: f64, dt_s: f64, mode: &str) -> String {
-    let shape = Shape::new(ShapeKind::Equilateral, n, 0.36);
-    let robots: String = shape
-        .ideal_m
-        .iter()
-        .map(|p| format!("[[robots]]\npose = [{:.3}, {:.3}, 0.0]\n", p.x, p.y))
-        .collect();
-    format!(
-        "name = \"bench-open-{n}\"\nseed = 1\nmode = \"{mode}\"\ndt_s = {dt_s}\nduration_s = {duration_s}\n\
-         [formation]\nshape = \"equilateral\"\nshapes = [\"equilateral\"]\nspeed_mps = 0.07\ndestination = [30.0, 0.0]\n\
-         [leader]\nwaypoints = [[0.0, 0.0], [30.0, 0.0]]\n{robots}"
-    )
-}
-
-/// [`open_field`], parsed and checked.
+/// [`scenario::open_field`], parsed and checked.
 fn open_field_scenario(
     n: usize,
     duration_s: f64,
     dt_s: f64,
     mode: &str,
 ) -> Result<scenario::Scenario, String> {
-    let s =
-        scenario::parse(&open_field(n, duration_s, dt_s, mode), &[]).map_err(|e| e.to_string())?;
+    let s = scenario::parse(&scenario::open_field(n, duration_s, dt_s, mode), &[])
+        .map_err(|e| e.to_string())?;
     scenario::validate(&s).map_err(|e| e.to_string())?;
     Ok(s)
 }
@@ -133,8 +115,11 @@ pub fn measure(
     let agent_pss_bytes = largest_of(&outcome.pss, "robot-agent");
     // The same loop over sockets, as many steps (the agents read the scenario from a file).
     let scenario_path = dir.join("scenario.toml");
-    std::fs::write(&scenario_path, open_field(n, duration_s, 0.02, "lockstep"))
-        .map_err(|e| format!("{}: {e}", scenario_path.display()))?;
+    std::fs::write(
+        &scenario_path,
+        scenario::open_field(n, duration_s, 0.02, "lockstep"),
+    )
+    .map_err(|e| format!("{}: {e}", scenario_path.display()))?;
     // Socket paths are short (108 bytes at most), so not under `out`.
     let sock_dir = std::env::temp_dir().join(format!("swarm-{run_id}-sockets"));
     let sockets = socket_loop::measure(bin_dir, &sock_dir, &scenario_path, &s, steps);
@@ -168,6 +153,8 @@ pub struct RealtimeResult {
     pub missed_step_deadlines: u64,
     /// Steps whose scans world-sim sent after the step had ended.
     pub late_world_steps: u64,
+    /// How far simulated time fell behind the wall clock, s (the late steps' overruns).
+    pub behind_wall_clock_s: f64,
     /// When every robot first had its FP, s; `None` if never.
     pub first_assignment_s: Option<f64>,
     /// Collisions in the run (the report's count).
@@ -207,6 +194,9 @@ pub fn realtime(
         steps: count("steps")?,
         missed_step_deadlines: count("missed_step_deadlines")?,
         late_world_steps: count("late_world_steps")?,
+        behind_wall_clock_s: r["behind_wall_clock_s"]
+            .as_f64()
+            .ok_or("report.json has no behind_wall_clock_s".to_string())?,
         first_assignment_s: r["first_assignment_s"].as_f64(),
         collisions: count("collisions")?,
         broken: r["broken"]

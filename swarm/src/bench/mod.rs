@@ -149,6 +149,7 @@ pub fn bench(plan: &BenchPlan, say: &dyn Fn(&str)) -> Result<Value, BenchError> 
             "steps": r.steps,
             "missed_step_deadlines": r.missed_step_deadlines,
             "late_world_steps": r.late_world_steps,
+            "behind_wall_clock_s": r.behind_wall_clock_s,
             "first_assignment_s": r.first_assignment_s,
             "collisions": r.collisions,
             "broken": r.broken,
@@ -222,18 +223,22 @@ pub fn table(doc: &Value) -> String {
     for (i, r) in realtime.enumerate() {
         if i == 0 {
             out.push(
-                "realtime           steps   missed step deadlines   late world steps   assigned at   collisions   broken"
+                "realtime           steps   missed step deadlines   late world steps (behind)   assigned at   collisions   broken"
                     .into(),
             );
         }
         let commands = r["steps"].as_f64().unwrap_or(0.0) * r["agents"].as_f64().unwrap_or(0.0);
         let missed = r["missed_step_deadlines"].as_f64().unwrap_or(0.0);
         out.push(format!(
-            "  {:>3} agents     {:>7}   {:>21}   {:>16}   {:>11}   {:>10}   {}",
+            "  {:>3} agents     {:>7}   {:>21}   {:>25}   {:>11}   {:>10}   {}",
             r["agents"].as_u64().unwrap_or(0),
             r["steps"].as_u64().unwrap_or(0),
             format!("{missed} ({:.1}%)", 100.0 * missed / commands.max(1.0)),
-            r["late_world_steps"].as_u64().unwrap_or(0),
+            format!(
+                "{} ({:.2} s)",
+                r["late_world_steps"].as_u64().unwrap_or(0),
+                r["behind_wall_clock_s"].as_f64().unwrap_or(0.0)
+            ),
             r["first_assignment_s"]
                 .as_f64()
                 .map_or("never".into(), |t| format!("{t:.2} s")),
