@@ -7,7 +7,7 @@ use robot_agent::config::AgentConfig;
 use robot_agent::perception::ScanView;
 use shared_types::geometry::Pose;
 use shared_types::msg::agent_to_agent::{Bids, Flags};
-use shared_types::scenario::{parse, BUILTIN_FUNNEL};
+use shared_types::scenario::{open_field, parse, BUILTIN_FUNNEL};
 use shared_types::shape::ShapeKind;
 
 /// The inputs of step `k`.
@@ -76,6 +76,79 @@ fn agent_step(c: &mut Criterion) {
     });
 }
 
+/// What a robot at `me` of `poses` scans: the beams towards each other robot within 1 m cut at
+/// its disc (0.06 m), nothing else in view. Occlusion is left out: the step's cost is its
+/// objects and sightings, not the exact ranges.
+fn lattice_scan(me: usize, poses: &[Pose]) -> [f32; 360] {
+    let mut ranges = [f32::INFINITY; 360];
+    let inc = core::f64::consts::TAU / 360.0;
+    let own = poses[me];
+    for (j, p) in poses.iter().enumerate() {
+        let rel = own.to_body(p.p() - own.p());
+        let d = rel.length();
+        if j == me || d > 1.0 {
+            continue;
+        }
+        let (bearing, half) = (rel.y.atan2(rel.x), (0.06 / d).min(1.0).asin());
+        let first = ((bearing - half + core::f64::consts::PI) / inc).ceil() as i64;
+        let last = ((bearing + half + core::f64::consts::PI) / inc).floor() as i64;
+        for i in first..=last {
+            let r = &mut ranges[i.rem_euclid(360) as usize];
+            *r = r.min((d - 0.06) as f32);
+        }
+    }
+    ranges
+}
+
+/// A follower's step in the middle of a 256-robot lattice (robot 200), once the formation is
+/// assigned: 256 markers, 256 robots' flags, a dozen robots in sight. At this size an agent
+/// step is mostly its loops over the other robots.
+fn agent_step_256(c: &mut Criterion) {
+    let n = 256;
+    let s = parse(&open_field(n, 10.0, 0.02, "lockstep"), &[]).unwrap();
+    let poses: Vec<Pose> = s.robots.iter().map(|r| r.pose()).collect();
+    let markers: Vec<Option<Pose>> = poses.iter().copied().map(Some).collect();
+    let scans: Vec<[f32; 360]> = (0..n).map(|i| lattice_scan(i, &poses)).collect();
+    let view = |i: usize| ScanView {
+        angle_min_rad: -core::f64::consts::PI,
+        angle_increment_rad: core::f64::consts::TAU / 360.0,
+        ranges_m: &scans[i],
+    };
+    let mut agents: Vec<Agent> = (0..n)
+        .map(|i| Agent::new(AgentConfig::from_scenario(&s, i)))
+        .collect();
+    // The election and every round, each agent hearing every flag and bid of the step before.
+    let (mut bids, mut flags) = (vec![], vec![]);
+    let mut k = 0u64;
+    let assigned = |a: &Agent| a.assignment().open_fps().is_empty() && !a.formation().round_open();
+    while k < 300 && !agents.iter().all(assigned) {
+        let mut out_bids = vec![];
+        let mut out_flags = vec![];
+        for (i, a) in agents.iter_mut().enumerate() {
+            let o = a.step(&inputs(k, view(i), &markers, &bids, &flags));
+            out_bids.extend(o.bids);
+            out_flags.push(o.flags);
+        }
+        (bids, flags) = (out_bids, out_flags);
+        k += 1;
+    }
+    let mut a = agents[200].clone();
+    assert!(
+        a.assignment().fp_of(200).is_some() && agents.iter().all(assigned),
+        "the bench steps an assigned follower of an assigned formation"
+    );
+    let scan = view(200);
+    c.bench_function("agent step: follower, 256 robots in a lattice", |b| {
+        b.iter(|| {
+            k += 1;
+            // Every robot heard from in the step before, as in a run (a few ns a flag).
+            flags.iter_mut().for_each(|f| f.step = k - 1);
+            let o = a.step(&inputs(k, scan, &markers, &[], &flags));
+            black_box(o.v_mps);
+        })
+    });
+}
+
 /// Assigning 64 robots to an equilateral lattice: the election, then rounds until done.
 fn assignment(c: &mut Criterion) {
     let n = 64;
@@ -111,5 +184,5 @@ fn assignment(c: &mut Criterion) {
     });
 }
 
-criterion_group!(benches, agent_step, assignment);
+criterion_group!(benches, agent_step, agent_step_256, assignment);
 criterion_main!(benches);

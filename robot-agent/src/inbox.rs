@@ -13,10 +13,14 @@ use shared_types::msg::agent_to_agent::Flags;
 pub struct FlagInbox {
     /// Steps a robot's newest flags count for (its heartbeat is older than that: not heard).
     pub window_steps: u64,
-    newest: Vec<Option<Flags>>,
+    robots: usize,
     /// Flags of the step under way or later, held back until a later step.
     early: Vec<Flags>,
+    /// Each robot's newest flags, in robot order, kept in place as flags come (at 256 agents
+    /// a step takes in 32 and hears 256: building the list afresh each step copied them all).
     heard: Vec<Flags>,
+    /// No flags in `heard` are of a step before this one (a bound, not always the oldest).
+    oldest_step: u64,
 }
 
 impl FlagInbox {
@@ -24,9 +28,10 @@ impl FlagInbox {
     pub fn new(robots: usize, window_steps: u64) -> Self {
         Self {
             window_steps,
-            newest: vec![None; robots],
+            robots,
             early: Vec::new(),
             heard: Vec::with_capacity(robots),
+            oldest_step: u64::MAX,
         }
     }
 
@@ -40,11 +45,15 @@ impl FlagInbox {
     }
 
     fn keep(&mut self, f: Flags) {
-        if let Some(n) = self.newest.get_mut(f.robot as usize) {
-            if n.is_none_or(|n| n.step < f.step) {
-                *n = Some(f);
-            }
+        if f.robot as usize >= self.robots {
+            return;
         }
+        match self.heard.binary_search_by_key(&f.robot, |h| h.robot) {
+            Ok(i) if self.heard[i].step < f.step => self.heard[i] = f,
+            Ok(_) => return,
+            Err(i) => self.heard.insert(i, f),
+        }
+        self.oldest_step = self.oldest_step.min(f.step);
     }
 
     /// What step `k` hears: each robot's newest flags sent before step `k` and within the
@@ -60,14 +69,12 @@ impl FlagInbox {
             }
         }
         let window = self.window_steps;
-        self.heard.clear();
-        self.heard.extend(
-            self.newest
-                .iter()
-                .flatten()
-                .filter(|f| f.step + window >= k)
-                .copied(),
-        );
+        // A robot's newest flags out of the window are gone for good: its older ones, should
+        // they still come, are further out.
+        if self.oldest_step.saturating_add(window) < k {
+            self.heard.retain(|f| f.step + window >= k);
+            self.oldest_step = self.heard.iter().map(|f| f.step).min().unwrap_or(u64::MAX);
+        }
         &self.heard
     }
 }
@@ -116,5 +123,24 @@ mod tests {
         inbox.take(flags(7, 10), 11);
         assert_eq!(inbox.heard(26).len(), 1); // 10 + 16 >= 26
         assert!(inbox.heard(27).is_empty());
+    }
+
+    #[test]
+    fn a_robot_that_falls_silent_drops_out_while_the_others_stay_and_comes_back_when_heard() {
+        let mut inbox = FlagInbox::new(3, 4);
+        inbox.take(flags(1, 0), 1);
+        for k in 1..=12 {
+            inbox.take(flags(0, k - 1), k);
+            inbox.take(flags(2, k - 1), k);
+            let robots: Vec<u16> = inbox.heard(k).iter().map(|f| f.robot).collect();
+            // Robot 1's flags of step 0 are heard up to step 4.
+            let want: Vec<u16> = if k <= 4 { vec![0, 1, 2] } else { vec![0, 2] };
+            assert_eq!(robots, want, "step {k}");
+        }
+        inbox.take(flags(1, 12), 13);
+        assert_eq!(
+            steps_and_robots(inbox.heard(13)),
+            vec![(0, 11), (1, 12), (2, 11)]
+        );
     }
 }

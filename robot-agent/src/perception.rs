@@ -3,7 +3,7 @@
 //! Line of sight is judged by the robot's own scan: the beam towards a robot must reach it.
 
 use glam::DVec2;
-use shared_types::geometry::{wrap_angle, Pose};
+use shared_types::geometry::{rem_tau, wrap_angle, Pose};
 use shared_types::msg::world_to_agent::Scan;
 
 /// A scan as the agent reads it (`sensor_msgs/LaserScan` layout), body frame.
@@ -34,9 +34,7 @@ impl<'a> ScanView<'a> {
         if n == 0 || !usable {
             return None;
         }
-        let i = ((wrap_angle(a - self.angle_min_rad).rem_euclid(core::f64::consts::TAU))
-            / self.angle_increment_rad)
-            .round();
+        let i = (rem_tau(wrap_angle(a - self.angle_min_rad)) / self.angle_increment_rad).round();
         Some((i as usize) % n)
     }
 }

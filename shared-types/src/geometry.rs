@@ -6,11 +6,28 @@ use serde::{Deserialize, Serialize};
 /// Wraps an angle to (-pi, pi], rad.
 pub fn wrap_angle(a: f64) -> f64 {
     use core::f64::consts::{PI, TAU};
-    let mut w = a.rem_euclid(TAU); // [0, 2pi)
+    let mut w = rem_tau(a); // [0, 2pi)
     if w > PI {
         w -= TAU;
     }
     w
+}
+
+/// `a.rem_euclid(2 pi)`, bit for bit, rad in [0, 2 pi). Without the `fmod` call for |a| < 2 pi,
+/// where `fmod` returns `a` itself: nearly every angle, and an agent of a 256-robot swarm wraps
+/// some 300 a step (each marker's yaw).
+pub fn rem_tau(a: f64) -> f64 {
+    use core::f64::consts::TAU;
+    if a.abs() < TAU {
+        // What rem_euclid does with the remainder a: below 0, one turn added.
+        if a < 0.0 {
+            a + TAU
+        } else {
+            a
+        }
+    } else {
+        a.rem_euclid(TAU)
+    }
 }
 
 /// A robot's pose in the world frame.
@@ -141,7 +158,36 @@ pub fn polyline(pts: &[DVec2]) -> impl Iterator<Item = Segment> + '_ {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use core::f64::consts::PI;
+    use core::f64::consts::{PI, TAU};
+
+    #[test]
+    fn rem_tau_is_rem_euclid_bit_for_bit() {
+        let special = [
+            0.0,
+            -0.0,
+            1e-300,
+            -1e-300,
+            -1e-17,
+            PI,
+            -PI,
+            TAU,
+            -TAU,
+            TAU - 1e-15,
+            -(TAU - 1e-15),
+            f64::from_bits(TAU.to_bits() - 1),
+            -f64::from_bits(TAU.to_bits() - 1),
+            3.0 * TAU + 0.1,
+            -7.5,
+            1e9,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+        ];
+        let swept = (-2000..=2000).map(|i| i as f64 * 0.00731);
+        for a in special.into_iter().chain(swept) {
+            assert_eq!(rem_tau(a).to_bits(), a.rem_euclid(TAU).to_bits(), "{a}");
+        }
+        assert!(rem_tau(f64::NAN).is_nan());
+    }
 
     #[test]
     fn wrap_angle_range() {
