@@ -918,32 +918,43 @@ fn path_clear(scan: &ScanView, b: f64, radius_m: f64) -> bool {
 /// What the newest flags of every robot say: obstacles, rebuild requests of this epoch, and
 /// whether the FL `fl` holds the formation.
 fn hear(flags: &[Flags], epoch: u32, fl: Option<usize>) -> Heard {
-    // Each robot's newest (sorted, not searched: there may be hundreds of robots); the
-    // adapter's inbox gives one a robot in robot order already.
-    let mut newest: Vec<&Flags> = flags.iter().collect();
-    if !flags.windows(2).all(|w| w[0].robot < w[1].robot) {
-        newest.sort_by_key(|f| (f.robot, core::cmp::Reverse(f.step)));
-        newest.dedup_by_key(|f| f.robot);
+    // Each robot's newest: the adapter's inbox gives one a robot in robot order, read as it is
+    // (at 256 robots a list of their own each step was an allocation and 256 copies);
+    // anything else is sorted, not searched.
+    if flags.windows(2).all(|w| w[0].robot < w[1].robot) {
+        return hear_newest(flags, epoch, fl);
     }
-    Heard {
-        obstacle_in_scan: newest.iter().any(|f| f.bits & FLAG_OBSTACLE_IN_SCAN != 0),
-        obstacle_in_avoid: newest.iter().any(|f| f.bits & FLAG_OBSTACLE_IN_AVOID != 0),
+    let mut newest = flags.to_vec();
+    newest.sort_by_key(|f| (f.robot, core::cmp::Reverse(f.step)));
+    newest.dedup_by_key(|f| f.robot);
+    hear_newest(&newest, epoch, fl)
+}
+
+/// [`hear`] over flags of one robot each, in one pass.
+fn hear_newest(newest: &[Flags], epoch: u32, fl: Option<usize>) -> Heard {
+    let mut h = Heard {
+        obstacle_in_scan: false,
+        obstacle_in_avoid: false,
+        held: false,
+        rebuild: None,
+    };
+    for f in newest {
+        h.obstacle_in_scan |= f.bits & FLAG_OBSTACLE_IN_SCAN != 0;
+        h.obstacle_in_avoid |= f.bits & FLAG_OBSTACLE_IN_AVOID != 0;
         // The FL of the assignment in use only: a failed FL's last flag may still be about.
-        held: newest.iter().any(|f| {
-            Some(f.robot as usize) == fl
-                && f.bits & (FLAG_LEADER | FLAG_HOLDING) == FLAG_LEADER | FLAG_HOLDING
-        }),
-        rebuild: newest
-            .iter()
-            .filter(|f| f.bits & (FLAG_REBUILD | FLAG_JOIN) != 0 && f.epoch == epoch)
-            .map(|f| Request {
+        h.held |= Some(f.robot as usize) == fl
+            && f.bits & (FLAG_LEADER | FLAG_HOLDING) == FLAG_LEADER | FLAG_HOLDING;
+        if f.bits & (FLAG_REBUILD | FLAG_JOIN) != 0 && f.epoch == epoch {
+            let r = Request {
                 from_fp: f.rebuild_from_fp as usize,
                 robot: f.rebuild_robot as usize,
                 joins: f.bits & FLAG_REBUILD == 0,
                 epoch: f.epoch,
-            })
-            .min(),
+            };
+            h.rebuild = Some(h.rebuild.map_or(r, |o: Request| o.min(r)));
+        }
     }
+    h
 }
 
 /// The answers to round `id`: who answered, and their bids as plain values (malformed
