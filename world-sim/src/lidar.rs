@@ -169,12 +169,6 @@ impl ScanFrame {
     /// Casts the beams that may hit the disc of `radius_m` at `centre` (world frame, m).
     fn disc(&self, centre: DVec2, radius_m: f64, out: &mut [f32]) {
         let rel = centre - self.origin;
-        // Most robots of a large swarm are far out of range: no square root for them. The
-        // margin keeps this test clear of the exact one below, which decides.
-        let reach = self.range_max_m + radius_m + 1e-6;
-        if rel.length_squared() > reach * reach {
-            return;
-        }
         let d = rel.length();
         if d - radius_m > self.range_max_m {
             return;
