@@ -932,12 +932,7 @@ fn hear(flags: &[Flags], epoch: u32, fl: Option<usize>) -> Heard {
 
 /// [`hear`] over flags of one robot each, in one pass.
 fn hear_newest(newest: &[Flags], epoch: u32, fl: Option<usize>) -> Heard {
-    let mut h = Heard {
-        obstacle_in_scan: false,
-        obstacle_in_avoid: false,
-        held: false,
-        rebuild: None,
-    };
+    let mut h = Heard::default();
     for f in newest {
         h.obstacle_in_scan |= f.bits & FLAG_OBSTACLE_IN_SCAN != 0;
         h.obstacle_in_avoid |= f.bits & FLAG_OBSTACLE_IN_AVOID != 0;

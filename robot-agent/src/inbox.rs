@@ -19,8 +19,6 @@ pub struct FlagInbox {
     /// Each robot's newest flags, in robot order, kept in place as flags come (at 256 agents
     /// a step takes in 32 and hears 256: building the list afresh each step copied them all).
     heard: Vec<Flags>,
-    /// No flags in `heard` are of a step before this one (a bound, not always the oldest).
-    oldest_step: u64,
 }
 
 impl FlagInbox {
@@ -31,7 +29,6 @@ impl FlagInbox {
             robots,
             early: Vec::new(),
             heard: Vec::with_capacity(robots),
-            oldest_step: u64::MAX,
         }
     }
 
@@ -50,10 +47,9 @@ impl FlagInbox {
         }
         match self.heard.binary_search_by_key(&f.robot, |h| h.robot) {
             Ok(i) if self.heard[i].step < f.step => self.heard[i] = f,
-            Ok(_) => return,
+            Ok(_) => {}
             Err(i) => self.heard.insert(i, f),
         }
-        self.oldest_step = self.oldest_step.min(f.step);
     }
 
     /// What step `k` hears: each robot's newest flags sent before step `k` and within the
@@ -71,10 +67,7 @@ impl FlagInbox {
         let window = self.window_steps;
         // A robot's newest flags out of the window are gone for good: its older ones, should
         // they still come, are further out.
-        if self.oldest_step.saturating_add(window) < k {
-            self.heard.retain(|f| f.step + window >= k);
-            self.oldest_step = self.heard.iter().map(|f| f.step).min().unwrap_or(u64::MAX);
-        }
+        self.heard.retain(|f| f.step + window >= k);
         &self.heard
     }
 }
