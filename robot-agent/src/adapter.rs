@@ -129,7 +129,7 @@ pub fn run(args: &ChildArgs) -> Result<(), OpenError> {
             // In whatever order the services give them: the agent orders a round's bids.
             for sub in &bids_subs {
                 while let Ok(Some(b)) = sub.receive() {
-                    bids.push(*b);
+                    bids.push(b.used_copy());
                 }
             }
         }

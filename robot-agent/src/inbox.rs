@@ -42,10 +42,20 @@ impl FlagInbox {
     }
 
     fn keep(&mut self, f: Flags) {
-        if f.robot as usize >= self.robots {
+        let r = f.robot as usize;
+        if r >= self.robots {
             return;
         }
-        match self.heard.binary_search_by_key(&f.robot, |h| h.robot) {
+        // In robot order robot r is at index r when every robot before it is heard (a swarm
+        // that lost none), else before it: look there first. With a binary search over all
+        // of them, taking flags in was 7% of a 256-agent realtime run's CPU: 8 probes a flag,
+        // on as many cache lines, cold at each step of an agent among hundreds.
+        let found = match self.heard.get(r) {
+            Some(h) if h.robot == f.robot => Ok(r),
+            // The robot at index r is beyond r: robot r, if heard, is before it.
+            _ => self.heard[..r.min(self.heard.len())].binary_search_by_key(&f.robot, |h| h.robot),
+        };
+        match found {
             Ok(i) if self.heard[i].step < f.step => self.heard[i] = f,
             Ok(_) => {}
             Err(i) => self.heard.insert(i, f),
@@ -86,6 +96,34 @@ mod tests {
 
     fn steps_and_robots(h: &[Flags]) -> Vec<(u16, u64)> {
         h.iter().map(|f| (f.robot, f.step)).collect()
+    }
+
+    proptest::proptest! {
+        /// Against a plain model: of each robot, its newest flags taken so far and sent before
+        /// the step, if within the window, in robot order, whatever order they come in, whoever
+        /// is missing, and with some sent at the step under way.
+        #[test]
+        fn the_inbox_hears_what_a_plain_model_would(
+            sent in proptest::collection::vec((0u16..12, 0u64..40), 0..120),
+        ) {
+            let (robots, window) = (10, 6);
+            let mut inbox = FlagInbox::new(robots, window);
+            let mut taken: Vec<(u16, u64)> = vec![];
+            // Step k takes in what was sent at k - 2 to k, in the order given.
+            for k in 1..45u64 {
+                for &(robot, step) in sent.iter().filter(|(_, s)| *s + 2 >= k && *s <= k) {
+                    inbox.take(flags(robot, step), k);
+                    taken.push((robot, step));
+                }
+                let want: Vec<(u16, u64)> = (0..robots as u16)
+                    .filter_map(|r| {
+                        let newest = taken.iter().filter(|t| t.0 == r && t.1 < k).map(|t| t.1).max()?;
+                        (newest + window >= k).then_some((r, newest))
+                    })
+                    .collect();
+                proptest::prop_assert_eq!(steps_and_robots(inbox.heard(k)), want, "step {}", k);
+            }
+        }
     }
 
     #[test]

@@ -214,18 +214,18 @@ pub fn objects(scan: &ScanView, seen: &[Sighting], radius_m: f64, range_m: f64) 
     let mut out = Vec::new();
     // Start at a beam with no return (or a jump) so that no run is split by the wrap-around.
     let start = (0..n).find(|&i| hit(i).is_none()).unwrap_or(0);
-    let mut run: Vec<(usize, f64)> = Vec::new();
+    // Sized once for the longest run there can be: growing it was most of an agent's
+    // allocations a step.
+    let mut run: Vec<(usize, f64)> = Vec::with_capacity(n);
     let mut prev: Option<f64> = None;
     for k in 0..=n {
         let i = if n == 0 { 0 } else { (start + k) % n };
         let r = if k < n { hit(i) } else { None };
         let continues = matches!((r, prev), (Some(a), Some(b)) if (a - b).abs() <= OBJECT_GAP_M);
         if !continues && !run.is_empty() {
-            out.extend(
-                facets(&run)
-                    .into_iter()
-                    .map(|(b, rb)| make_object(scan, b, rb, seen, radius_m)),
-            );
+            facets(&run, |(b, rb)| {
+                out.push(make_object(scan, b, rb, seen, radius_m))
+            });
             run.clear();
         }
         if let Some(r) = r {
@@ -240,11 +240,10 @@ pub fn objects(scan: &ScanView, seen: &[Sighting], radius_m: f64, range_m: f64) 
 /// A corner whose range stands out by this much from the walls on both sides splits them, m.
 const CORNER_PROMINENCE_M: f64 = 0.02;
 
-/// The nearest beam of each facet of a run: the run's ranges fall to a facet's nearest point
-/// and rise to the corner where the next facet begins. Hysteresis of
+/// The nearest beam of each facet of a run, to `emit` in order: the run's ranges fall to a
+/// facet's nearest point and rise to the corner where the next facet begins. Hysteresis of
 /// [`CORNER_PROMINENCE_M`] keeps range noise from splitting a flat wall.
-fn facets(run: &[(usize, f64)]) -> Vec<(usize, f64)> {
-    let mut out = Vec::new();
+fn facets(run: &[(usize, f64)], mut emit: impl FnMut((usize, f64))) {
     let mut low = run[0];
     let mut high: Option<(usize, f64)> = None; // the top since `low`, once clearly rising
     for &p in &run[1..] {
@@ -254,15 +253,14 @@ fn facets(run: &[(usize, f64)]) -> Vec<(usize, f64)> {
             None => {}
             Some(h) if p.1 > h.1 => high = Some(p),
             Some(h) if p.1 < h.1 - CORNER_PROMINENCE_M => {
-                out.push(low);
+                emit(low);
                 low = p;
                 high = None;
             }
             Some(_) => {}
         }
     }
-    out.push(low);
-    out
+    emit(low);
 }
 
 fn make_object(

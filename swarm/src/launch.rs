@@ -238,18 +238,27 @@ pub fn wait_or_kill(
     child.wait()
 }
 
-/// Asks every child to stop (SIGTERM), gives them `grace` to do so, then SIGKILLs the rest;
-/// reaps them all, so none is left as a zombie.
+/// Asks every child to stop (SIGTERM) and waits for them to end while they do: SIGKILLs the
+/// rest once none has ended for `grace` (or after `grace` times [`STOP_GRACES`] in all), and
+/// reaps them all, so none is left as a zombie. Hundreds of agents on a loaded machine take
+/// longer than one `grace` to take down their ports between them; one killed while iceoryx2
+/// removes a service it was the last to hold leaves that service's files behind for good.
 pub fn stop_all(children: &mut [Child], grace: Duration) {
     for c in children.iter_mut() {
         if matches!(c.try_wait(), Ok(None)) {
             signal(c, libc::SIGTERM);
         }
     }
-    let until = Instant::now() + grace;
+    let began = Instant::now();
+    let mut ended_at = began;
     let mut running: Vec<&mut Child> = children.iter_mut().collect();
-    while !running.is_empty() && Instant::now() < until {
+    while !running.is_empty() && ended_at.elapsed() < grace && began.elapsed() < grace * STOP_GRACES
+    {
+        let before = running.len();
         running.retain_mut(|c| matches!(c.try_wait(), Ok(None)));
+        if running.len() < before {
+            ended_at = Instant::now();
+        }
         if !running.is_empty() {
             std::thread::sleep(Duration::from_millis(5));
         }
@@ -259,6 +268,9 @@ pub fn stop_all(children: &mut [Child], grace: Duration) {
         let _ = c.wait();
     }
 }
+
+/// Most graces [`stop_all`] waits for children that keep ending.
+pub const STOP_GRACES: u32 = 8;
 
 /// The peak resident memory of child `pid`, bytes, if it has exited and is not reaped yet
 /// (the kernel's `ru_maxrss`): a process that ends at the run's end (the tracker, as soon as
@@ -335,6 +347,46 @@ mod tests {
             None,
             "reaped: nothing to wait for"
         );
+    }
+
+    /// A child that ignores SIGTERM and ends by itself after `s` seconds; returned once it
+    /// ignores it.
+    fn ending_after(s: &str) -> Child {
+        use std::io::BufRead;
+        let mut c = Command::new("sh")
+            .args([
+                "-c",
+                &format!("trap '' TERM; echo ignoring; exec sleep {s}"),
+            ])
+            .stdout(std::process::Stdio::piped())
+            .spawn()
+            .expect("sh starts");
+        let mut line = String::new();
+        let out = c.stdout.take().expect("piped");
+        std::io::BufReader::new(out)
+            .read_line(&mut line)
+            .expect("reads");
+        assert_eq!(line.trim(), "ignoring");
+        c
+    }
+
+    #[test]
+    fn children_that_keep_ending_are_waited_for_and_one_that_hangs_is_killed() {
+        // One a second for 3 s against a grace of 1.5 s: each ends before the next grace is
+        // up, so all end by themselves (a single grace would have killed the last two).
+        let mut keep_ending: Vec<Child> = ["1", "2", "3"].map(ending_after).into();
+        stop_all(&mut keep_ending, Duration::from_millis(1500));
+        for mut c in keep_ending {
+            assert!(c.wait().expect("reaped").success(), "ended by itself");
+        }
+        // One that would take 60 s: killed once nothing has ended for the grace.
+        let mut hangs = vec![ending_after("60"), ending_after("0")];
+        stop_all(&mut hangs, Duration::from_millis(300));
+        let [mut slow, mut quick]: [Child; 2] = hangs.try_into().expect("two");
+        assert!(quick.wait().expect("reaped").success());
+        let killed = slow.wait().expect("reaped");
+        use std::os::unix::process::ExitStatusExt;
+        assert_eq!(killed.signal(), Some(libc::SIGKILL));
     }
 
     #[test]

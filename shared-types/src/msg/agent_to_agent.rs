@@ -35,6 +35,22 @@ impl Bids {
     pub fn entries(&self) -> &[BidEntry] {
         &self.entries[..(self.count as usize).min(MAX_BID_ENTRIES)]
     }
+    /// This answer with only its used entries read, the rest zero (as [`Bids::push`] leaves
+    /// them): most answers of a round carry no bid, and the unused entries are 4 of the 5
+    /// cache lines of a message that another CPU wrote.
+    pub fn used_copy(&self) -> Self {
+        let mut c = Bids {
+            epoch: self.epoch,
+            round: self.round,
+            robot: self.robot,
+            count: self.count,
+            _pad: self._pad,
+            entries: [BidEntry::default(); MAX_BID_ENTRIES],
+        };
+        let used = self.entries();
+        c.entries[..used.len()].copy_from_slice(used);
+        c
+    }
     /// Adds a bid; false if the message is full.
     pub fn push(&mut self, e: BidEntry) -> bool {
         if (self.count as usize) < MAX_BID_ENTRIES {
@@ -95,3 +111,46 @@ pub struct Flags {
 const _: () = assert!(core::mem::size_of::<BidEntry>() == 8);
 const _: () = assert!(core::mem::size_of::<Bids>() == 16 + 8 * MAX_BID_ENTRIES);
 const _: () = assert!(core::mem::size_of::<Flags>() == 56);
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn entry(fp: u16, cost_m: f32) -> BidEntry {
+        BidEntry {
+            fp,
+            shape: 1,
+            _pad: 0,
+            cost_m,
+        }
+    }
+
+    #[test]
+    fn a_used_copy_of_an_answer_made_by_push_is_the_answer() {
+        let mut b = Bids {
+            epoch: 3,
+            round: 7,
+            robot: 200,
+            ..Bids::default()
+        };
+        assert!(b.push(entry(4, 0.25)) && b.push(entry(9, 1.5)));
+        assert_eq!(b.used_copy(), b);
+        assert_eq!(Bids::default().used_copy(), Bids::default());
+    }
+
+    #[test]
+    fn a_used_copy_leaves_out_what_lies_beyond_the_count() {
+        let mut b = Bids {
+            count: 1,
+            ..Bids::default()
+        };
+        b.entries[0] = entry(2, 0.5);
+        b.entries[5] = entry(6, 9.0); // not an entry: count says 1
+        let c = b.used_copy();
+        assert_eq!(c.entries(), &[entry(2, 0.5)]);
+        assert_eq!(c.entries[5], BidEntry::default());
+        // A count beyond the message: every entry, as entries() reads them.
+        b.count = u16::MAX;
+        assert_eq!(b.used_copy().entries(), b.entries());
+    }
+}
