@@ -66,6 +66,8 @@ pub struct Metrics {
     /// itself sent late (world-sim's counts).
     pub missed_commands: u64,
     pub late_steps: u64,
+    /// Realtime: `missed_commands` when every robot first had its FP (the election's).
+    pub missed_commands_at_assignment: Option<u64>,
     /// Realtime: simulated time behind the wall clock at the end, s (world-sim's figure).
     pub behind_wall_clock_s: f64,
     pub events: Vec<Event>,
@@ -125,6 +127,7 @@ impl Metrics {
             collisions: 0,
             missed_commands: 0,
             late_steps: 0,
+            missed_commands_at_assignment: None,
             behind_wall_clock_s: 0.0,
             events: vec![],
             dev_sum: 0.0,
@@ -341,6 +344,8 @@ impl Metrics {
                 self.last_assignment = now;
             }
             self.first_assigned_s.get_or_insert(t_s);
+            self.missed_commands_at_assignment
+                .get_or_insert(self.missed_commands);
         }
 
         self.mechanism_events(t_s, &active, &status_of);

@@ -54,6 +54,10 @@ pub fn report(m: &Metrics, f: &RunFacts) -> Value {
         "broken": m.broken,
         "collisions": m.collisions,
         "missed_step_deadlines": m.missed_commands,
+        // The steady state's share, the election's apart: it costs more than the rest.
+        "missed_step_deadlines_after_assignment": m
+            .missed_commands_at_assignment
+            .map(|at| m.missed_commands.saturating_sub(at)),
         "late_world_steps": m.late_steps,
         "behind_wall_clock_s": m.behind_wall_clock_s,
         "course_time_s": opt(m.arrived_s),

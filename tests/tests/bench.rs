@@ -87,6 +87,11 @@ fn bench_writes_every_transport_and_loop_figure() {
         r["missed_step_deadlines"].as_u64().unwrap() <= 3 * steps,
         "{r}"
     );
+    let after = r["missed_step_deadlines_after_assignment"].as_u64();
+    assert!(
+        after.is_some_and(|a| a <= r["missed_step_deadlines"].as_u64().unwrap()),
+        "{r}"
+    );
     assert!(r["late_world_steps"].as_u64().unwrap() <= steps, "{r}");
     // However late some answers came, the rounds waited for them: the formation was assigned.
     let assigned = r["first_assignment_s"].as_f64();

@@ -26,6 +26,10 @@ fn check(scenario: &str, shape: &str, max_mean_m: f64) {
     assert_eq!(r["broken"], false, "{scenario} {shape}: {r:#}");
     // Lockstep waits for every command: none can miss its step.
     assert_eq!(r["missed_step_deadlines"], 0, "{scenario} {shape}");
+    assert_eq!(
+        r["missed_step_deadlines_after_assignment"], 0,
+        "{scenario} {shape}"
+    );
     assert_eq!(r["late_world_steps"], 0, "{scenario} {shape}");
     assert_eq!(r["behind_wall_clock_s"], 0.0, "{scenario} {shape}");
     let mean = r["mean_fp_deviation_m"].as_f64().expect("a mean deviation");

@@ -287,6 +287,12 @@ fn a_run_suspended_and_resumed_goes_on_to_its_end() {
         report["behind_wall_clock_s"].as_f64().unwrap() >= 0.2,
         "{report}"
     );
+    // Of the missed deadlines, those after the formation was assigned: some of them.
+    let after = report["missed_step_deadlines_after_assignment"].as_u64();
+    assert!(
+        after.is_some_and(|a| a <= report["missed_step_deadlines"].as_u64().unwrap()),
+        "{report}"
+    );
 }
 
 /// The state letter of process `pid` (`T`: stopped), from /proc.

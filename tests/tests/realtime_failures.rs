@@ -76,6 +76,14 @@ fn in_realtime_an_agent_held_up_for_2_s_stays_in_the_formation() {
         "the agent was held: {}",
         report["missed_step_deadlines"]
     );
+    // Held after the formation was assigned: so were the commands it missed.
+    assert!(
+        report["missed_step_deadlines_after_assignment"]
+            .as_u64()
+            .is_some_and(|after| after >= 50),
+        "{}",
+        report["missed_step_deadlines_after_assignment"]
+    );
     assert!(
         events(&report, "rebuild").is_empty(),
         "a live agent was taken for failed: {:?}",

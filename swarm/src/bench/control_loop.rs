@@ -151,6 +151,8 @@ pub struct RealtimeResult {
     pub steps: u64,
     /// Commands of active robots not in by the end of their step (world-sim's count).
     pub missed_step_deadlines: u64,
+    /// Of those, the ones after every robot first had its FP; `None` if never.
+    pub missed_after_assignment: Option<u64>,
     /// Steps whose scans world-sim sent after the step had ended.
     pub late_world_steps: u64,
     /// How far simulated time fell behind the wall clock, s (the late steps' overruns).
@@ -193,6 +195,7 @@ pub fn realtime(
         dt_s: s.dt_s,
         steps: count("steps")?,
         missed_step_deadlines: count("missed_step_deadlines")?,
+        missed_after_assignment: r["missed_step_deadlines_after_assignment"].as_u64(),
         late_world_steps: count("late_world_steps")?,
         behind_wall_clock_s: r["behind_wall_clock_s"]
             .as_f64()

@@ -148,6 +148,7 @@ pub fn bench(plan: &BenchPlan, say: &dyn Fn(&str)) -> Result<Value, BenchError> 
             "dt_s": r.dt_s,
             "steps": r.steps,
             "missed_step_deadlines": r.missed_step_deadlines,
+            "missed_step_deadlines_after_assignment": r.missed_after_assignment,
             "late_world_steps": r.late_world_steps,
             "behind_wall_clock_s": r.behind_wall_clock_s,
             "first_assignment_s": r.first_assignment_s,
@@ -223,17 +224,23 @@ pub fn table(doc: &Value) -> String {
     for (i, r) in realtime.enumerate() {
         if i == 0 {
             out.push(
-                "realtime           steps   missed step deadlines   late world steps (behind)   assigned at   collisions   broken"
+                "realtime           steps   missed step deadlines (after assigned)   late world steps (behind)   assigned at   collisions   broken"
                     .into(),
             );
         }
         let commands = r["steps"].as_f64().unwrap_or(0.0) * r["agents"].as_f64().unwrap_or(0.0);
         let missed = r["missed_step_deadlines"].as_f64().unwrap_or(0.0);
         out.push(format!(
-            "  {:>3} agents     {:>7}   {:>21}   {:>25}   {:>11}   {:>10}   {}",
+            "  {:>3} agents     {:>7}   {:>38}   {:>25}   {:>11}   {:>10}   {}",
             r["agents"].as_u64().unwrap_or(0),
             r["steps"].as_u64().unwrap_or(0),
-            format!("{missed} ({:.1}%)", 100.0 * missed / commands.max(1.0)),
+            format!(
+                "{missed} ({:.1}%) ({})",
+                100.0 * missed / commands.max(1.0),
+                r["missed_step_deadlines_after_assignment"]
+                    .as_u64()
+                    .map_or("-".into(), |a| a.to_string())
+            ),
             format!(
                 "{} ({:.2} s)",
                 r["late_world_steps"].as_u64().unwrap_or(0),
