@@ -30,8 +30,15 @@ const POLL: Duration = Duration::from_millis(200);
 const STARTUP_POLL: Duration = Duration::from_millis(10);
 /// Tracker deliveries kept, newest last.
 const MARKER_HISTORY: usize = 8;
-/// Steps a robot's newest flags are heard for (its heartbeat older than that: not heard).
+/// Steps a robot's newest flags are heard for (its heartbeat older than that: not heard), at
+/// the least; see [`flag_window_steps`].
 pub const FLAG_WINDOW_STEPS: u64 = 16;
+
+/// Steps a robot's newest flags are heard for when robots send theirs every `turns` steps:
+/// two turns, at least [`FLAG_WINDOW_STEPS`] (32 at 256 agents, 16 up to 128).
+pub fn flag_window_steps(turns: u64) -> u64 {
+    FLAG_WINDOW_STEPS.max(2 * turns)
+}
 
 /// Runs agent `args.robot` until the run ends or SIGINT/SIGTERM.
 pub fn run(args: &ChildArgs) -> Result<(), OpenError> {
@@ -87,7 +94,7 @@ pub fn run(args: &ChildArgs) -> Result<(), OpenError> {
     let mut scan: Option<Box<Scan>> = None;
     let mut bids: Vec<Bids> = Vec::new();
     let mut last_step: Option<u64> = None;
-    let mut inbox = FlagInbox::new(run.agents, FLAG_WINDOW_STEPS);
+    let mut inbox = FlagInbox::new(run.agents, flag_window_steps(turns));
     let (mut departed, mut present) = (Vec::<usize>::new(), Vec::<usize>::new());
 
     loop {
@@ -271,7 +278,15 @@ impl Frame {
 
 #[cfg(test)]
 mod tests {
-    use super::flag_steps_due;
+    use super::{flag_steps_due, flag_window_steps};
+
+    #[test]
+    fn a_robots_flags_are_heard_for_two_of_its_turns_and_at_least_16_steps() {
+        assert_eq!(flag_window_steps(1), 16);
+        assert_eq!(flag_window_steps(8), 16);
+        assert_eq!(flag_window_steps(9), 18);
+        assert_eq!(flag_window_steps(16), 32);
+    }
 
     #[test]
     fn flags_are_looked_for_at_the_turns_of_every_step_since_the_last() {

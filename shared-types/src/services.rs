@@ -29,8 +29,8 @@ const NON_AGENTS: usize = 4;
 /// Steps the launcher may fall behind world-sim before world-sim waits for it.
 pub const TRUTH_BUFFER: usize = 64;
 /// Most agents sending flags at one step, beyond 64 agents (see [`Run::flag_turns`]).
-pub const FLAG_GROUP: usize = 32;
-/// Most agents on one flags service (see [`Run::flags`]): a turn's (32 at 256 agents).
+pub const FLAG_GROUP: usize = 16;
+/// Most agents on one flags service (see [`Run::flags`]): two turns' at 256 agents.
 pub const FLAG_SERVICE_SIZE: usize = 32;
 /// Most agents on one bids service (see [`Run::bids`]).
 pub const BID_GROUP: usize = 64;
@@ -311,11 +311,13 @@ impl Run {
     }
 
     /// Steps between an agent's flags: 1 up to 64 agents; beyond, groups of at most
-    /// [`FLAG_GROUP`] take turns (8 turns at 256 agents). Every agent takes in every other's
+    /// [`FLAG_GROUP`] take turns (16 turns at 256 agents). Every agent takes in every other's
     /// flags, and iceoryx2's receive looks through a service's publishers from the first for
     /// each sample: draining P flags costs about P^2 / 2 looks (0.4 us a flag at 64 agents,
     /// 1.2 us at 256). Taking them all every step at 256 agents was 0.3 ms an agent-step,
-    /// more than two cores have in a 20 ms step.
+    /// more than two cores have in a 20 ms step. Turns of 16 instead of 32 at 256 agents
+    /// halve each step's flags, sent (to 257 subscribers each) and taken in: in realtime at
+    /// 50 Hz, 3,882-4,152 missed deadlines against 6,508-7,820 (four runs each, in turn).
     pub fn flag_turns(&self) -> usize {
         if self.agents <= 64 {
             1
@@ -341,16 +343,29 @@ impl Run {
         self.flag_turn_size().div_ceil(FLAG_SERVICE_SIZE)
     }
 
+    /// Turns that share a flags service: as many as fit in [`FLAG_SERVICE_SIZE`] publishers
+    /// (2 at 256 agents), since each service costs every agent memory (see [`Run::bids`]).
+    fn flag_turns_a_service(&self) -> usize {
+        (FLAG_SERVICE_SIZE / self.flag_turn_size()).max(1)
+    }
+
+    /// Most publishers on one flags service: its turns' robots.
+    fn flag_service_publishers(&self) -> usize {
+        let turns = self.flag_turns_a_service().min(self.flag_turns());
+        (self.flag_turn_size() * turns).min(FLAG_SERVICE_SIZE)
+    }
+
     /// The flags services of turn `turn`, the ones to look at for the flags sent at a step
     /// of that turn.
     pub fn flag_services_of_turn(&self, turn: usize) -> core::ops::Range<usize> {
-        let g = self.flag_services_a_turn();
-        turn * g..(turn + 1) * g
+        let (g, shared) = (self.flag_services_a_turn(), self.flag_turns_a_service());
+        let first = turn / shared * g;
+        first..first + g
     }
 
     /// Every flags service, `0..flag_services()`.
     pub fn flag_services(&self) -> usize {
-        self.flag_turns() * self.flag_services_a_turn()
+        self.flag_turns().div_ceil(self.flag_turns_a_service()) * self.flag_services_a_turn()
     }
 
     /// The flags service robot `robot` sends on: one of its turn's.
@@ -370,7 +385,7 @@ impl Run {
         self.pubsub(
             node,
             &format!("swarm/flags/{service}"),
-            self.flag_turn_size().min(FLAG_SERVICE_SIZE),
+            self.flag_service_publishers(),
             self.agents + 1,
             4,
             true,
@@ -469,26 +484,25 @@ mod tests {
     fn flags_take_turns_beyond_64_agents_as_many_each_step() {
         assert_eq!(Run::new("t", 3).flag_turns(), 1);
         assert_eq!(Run::new("t", 64).flag_turns(), 1);
-        assert_eq!(Run::new("t", 65).flag_turns(), 3);
+        assert_eq!(Run::new("t", 65).flag_turns(), 5);
         let run = Run::new("t", 256);
-        assert_eq!(run.flag_turns(), 8);
-        // Robot 1 sends at steps 7, 15, 23 (turn 7); robot 8 at 0, 8, 16.
-        assert_eq!(run.flag_turn_of(1), 7);
-        assert_eq!(run.flag_turn_of(8), 0);
-        assert_eq!(run.flag_turn_of(6), 2);
-        // Each turn has an eighth of the robots: its service's publisher limit holds them.
-        for t in 0..8 {
+        assert_eq!(run.flag_turns(), 16);
+        // Robot 1 sends at steps 15, 31, 47 (turn 15); robot 16 at 0, 16, 32.
+        assert_eq!(run.flag_turn_of(1), 15);
+        assert_eq!(run.flag_turn_of(16), 0);
+        assert_eq!(run.flag_turn_of(6), 10);
+        // Each turn has a sixteenth of the robots.
+        for t in 0..16 {
             let n = (0..256).filter(|&r| run.flag_turn_of(r) == t).count();
-            assert_eq!(n, 32);
-            assert!(n <= 256usize.div_ceil(run.flag_turns()));
+            assert_eq!(n, 16);
         }
-        // 65 agents: turn 0 has robots 0, 3, .. 63; turn 1 robots 2, 5, .. 62; turn 2 robots
-        // 1, 4, .. 64.
+        // 65 agents: turn 0 has robots 0, 5, .. 60; turn 1 robots 4, 9, .. 64; turn 4 robots
+        // 1, 6, .. 61.
         let run = Run::new("t", 65);
-        let sizes: Vec<usize> = (0..3)
+        let sizes: Vec<usize> = (0..5)
             .map(|t| (0..65).filter(|&r| run.flag_turn_of(r) == t).count())
             .collect();
-        assert_eq!(sizes, vec![22, 21, 22]);
+        assert_eq!(sizes, vec![13; 5]);
         assert!((0..10).all(|r| Run::new("t", 10).flag_turn_of(r) == 0));
     }
 
@@ -505,20 +519,32 @@ mod tests {
             }
             assert!(members
                 .iter()
-                .all(|&m| (1..=FLAG_SERVICE_SIZE).contains(&m)));
+                .all(|&m| (1..=run.flag_service_publishers()).contains(&m)));
+            assert!(run.flag_service_publishers() <= FLAG_SERVICE_SIZE);
         }
         // 64 agents, one turn: robots 0-31 on service 0, 32-63 on 1.
         let run = Run::new("t", 64);
         assert_eq!(run.flag_service_of(31), 0);
         assert_eq!(run.flag_service_of(32), 1);
         assert_eq!(run.flag_service_of(63), 1);
-        // 256 agents: turn 0 is robots 0, 8, 16, .. 248, all on service 0; turn 7 (robots 1,
-        // 9, ..) on service 7.
+        // 256 agents: turn 0 is robots 0, 16, 32, .. 240, and turn 1 robots 15, 31, .. 255,
+        // both on service 0, 32 publishers; turn 15 (robots 1, 17, ..) on service 7.
         let run = Run::new("t", 256);
+        assert_eq!(run.flag_service_publishers(), 32);
         assert_eq!(run.flag_services_of_turn(0), 0..1);
+        assert_eq!(run.flag_services_of_turn(1), 0..1);
+        assert_eq!(run.flag_services_of_turn(2), 1..2);
         assert_eq!(run.flag_service_of(0), 0);
-        assert_eq!(run.flag_service_of(248), 0);
-        assert_eq!(run.flag_services_of_turn(7), 7..8);
+        assert_eq!(run.flag_service_of(240), 0);
+        assert_eq!(run.flag_service_of(255), 0);
+        assert_eq!(run.flag_services_of_turn(15), 7..8);
         assert_eq!(run.flag_service_of(1), 7);
+        // 65 agents: five turns of 13, two a service, the last alone: 26 publishers at most.
+        let run = Run::new("t", 65);
+        assert_eq!(run.flag_service_publishers(), 26);
+        assert_eq!(run.flag_services_of_turn(4), 2..3);
+        // Up to 64 agents one turn, 33-64 robots on two services (as many as it needs).
+        assert_eq!(Run::new("t", 10).flag_service_publishers(), 10);
+        assert_eq!(Run::new("t", 64).flag_service_publishers(), 32);
     }
 }

@@ -5,7 +5,7 @@
 //! every other agent, then its command to the world.
 
 use super::wire::{self, Inbox, Tag};
-use robot_agent::adapter::{Frame, FLAG_WINDOW_STEPS};
+use robot_agent::adapter::{flag_window_steps, Frame};
 use robot_agent::agent::{Agent, Inputs};
 use robot_agent::config::AgentConfig;
 use robot_agent::inbox::FlagInbox;
@@ -69,7 +69,7 @@ fn agent(s: &scenario::Scenario, me: usize, dir: &Path) -> Result<(), String> {
     }
 
     let mut agent = Agent::new(AgentConfig::from_scenario(s, me));
-    let mut flags = FlagInbox::new(n, FLAG_WINDOW_STEPS);
+    let mut flags = FlagInbox::new(n, flag_window_steps(turns));
     let mut bids: Vec<Bids> = Vec::new();
     let mut heard: Vec<Flags> = Vec::new();
     let mut markers = Box::<Markers>::default();
