@@ -239,10 +239,10 @@ pub fn wait_or_kill(
 }
 
 /// Asks every child to stop (SIGTERM) and waits for them to end while they do: SIGKILLs the
-/// rest once none has ended for `grace` (or after `grace` times [`STOP_GRACES`] in all), and
-/// reaps them all, so none is left as a zombie. Hundreds of agents on a loaded machine take
-/// longer than one `grace` to take down their ports between them; one killed while iceoryx2
-/// removes a service it was the last to hold leaves that service's files behind for good.
+/// rest once none has ended for `grace` (or after 8 graces in all), and reaps them all, so
+/// none is left as a zombie. Hundreds of agents on a loaded machine take longer than one
+/// `grace` to take down their ports between them; one killed while iceoryx2 removes a
+/// service it was the last to hold leaves that service's files behind for good.
 pub fn stop_all(children: &mut [Child], grace: Duration) {
     for c in children.iter_mut() {
         if matches!(c.try_wait(), Ok(None)) {
@@ -270,7 +270,7 @@ pub fn stop_all(children: &mut [Child], grace: Duration) {
 }
 
 /// Most graces [`stop_all`] waits for children that keep ending.
-pub const STOP_GRACES: u32 = 8;
+const STOP_GRACES: u32 = 8;
 
 /// The peak resident memory of child `pid`, bytes, if it has exited and is not reaped yet
 /// (the kernel's `ru_maxrss`): a process that ends at the run's end (the tracker, as soon as
