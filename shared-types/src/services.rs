@@ -317,7 +317,8 @@ impl Run {
     /// 1.2 us at 256). Taking them all every step at 256 agents was 0.3 ms an agent-step,
     /// more than two cores have in a 20 ms step. Turns of 16 instead of 32 at 256 agents
     /// halve each step's flags, sent (to 257 subscribers each) and taken in: in realtime at
-    /// 50 Hz, 3,882-4,152 missed deadlines against 6,508-7,820 (four runs each, in turn).
+    /// 50 Hz, 1,828-3,526 missed deadlines in 20 s against 2,268-5,696 (four runs each, in
+    /// turn), 8-974 of them after the assignment against 427-2,871.
     pub fn flag_turns(&self) -> usize {
         if self.agents <= 64 {
             1
