@@ -189,11 +189,12 @@ pub fn run(args: &ChildArgs) -> Result<(), OpenError> {
             markers.iter().rev().find(|m| m.step <= k)
         };
         let marker_poses = frame.map_or(&[][..], |f| &f.poses[..]);
-        // Answers to rounds this agent has closed are of no use; those to a later round are
-        // from an agent ahead, and kept for it. (Keeping every bid of the last steps made
-        // 4,000 of them to look through each step of a 256-robot election.)
+        // Answers to rounds this agent has closed are of no use, unless a pass that may stand
+        // for a later one; those to a later round are from an agent ahead, and kept for it.
+        // (Keeping every bid of the last steps made 4,000 of them to look through each step
+        // of a 256-robot election.)
         let from = agent.formation().round_id();
-        bids.retain(|b| (b.epoch, b.round) >= (from.epoch, from.round));
+        bids.retain(|b| (b.epoch, b.last_round()) >= (from.epoch, from.round));
         // A member silent past the heartbeat: is its agent still on its flags service?
         let suspects = agent.suspects(k);
         if !suspects.is_empty() {

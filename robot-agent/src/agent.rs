@@ -45,8 +45,9 @@ pub struct Inputs<'a> {
     pub scan: ScanView<'a>,
     /// The tracker's detections for this step, one per robot (`None`: not detected).
     pub markers: &'a [Option<Pose>],
-    /// Answers heard from every agent (this one's included) to the open round and later ones;
-    /// the step picks those of the round it resolves by their epoch and round.
+    /// Answers heard from every agent (this one's included) to the open round and later ones,
+    /// and passes that may stand for the open round; the step picks those of the round it
+    /// resolves by their epoch and round.
     pub bids: &'a [Bids],
     /// Flags heard over the last few steps; the newest of each robot counts.
     pub flags: &'a [Flags],
@@ -108,7 +109,16 @@ pub struct Agent {
     joining: bool,
     /// Steps in a row this robot has had no FP.
     steps_without_fp: u64,
+    /// The passes this robot sent that may still stand for a round: while one holds it
+    /// must not bid, since agents that have it count it as answered without a bid. Kept here
+    /// rather than taken from the messages, which may come back late.
+    passes: Vec<Bids>,
 }
+
+/// Rounds a pass stands for at most: it ends earlier once a robot its sender saw has an
+/// FP. A robot that moves (after a rebuild) may come in sight of an LL before that; it waits
+/// these rounds to bid.
+const PASS_ROUNDS: u16 = 16;
 
 /// A member left without a FP by a rebuild waits this long (3 s) for one before it goes on
 /// where its FP was: the FP it will get is usually near, but one hidden behind the failed
@@ -151,6 +161,7 @@ impl Agent {
             speed_factor: 1.0,
             joining,
             steps_without_fp: 0,
+            passes: vec![],
         }
     }
 
@@ -254,6 +265,11 @@ impl Agent {
         } else {
             None
         };
+        let now = self.formation.round_id();
+        self.passes
+            .retain(|p| (p.epoch, p.last_round()) >= (now.epoch, now.round));
+        self.passes
+            .extend(bids.iter().filter(|b| b.pass_rounds > 1).copied());
 
         let mut status = Status {
             step: inp.step,
@@ -510,11 +526,20 @@ impl Agent {
     /// sight). An answer without a bid lets a round that waits for every answer close early
     /// (realtime); a round that closes at the next step whoever answered (lockstep) is told
     /// nothing by it, and at 256 robots 87% of an election's answers were such, each taken in
-    /// by every agent.
+    /// by every agent. So in realtime an answer without a bid is a pass when it can be (see
+    /// [`Bids`]), and while a pass of this robot's holds it sends nothing.
     fn make_bids(&self, scan: &ScanView, seen: &[Sighting]) -> Option<Bids> {
         let me = self.cfg.robot;
         let id = self.formation.open_round()?;
         if self.formation.answering().binary_search(&me).is_err() {
+            return None;
+        }
+        let passes = self.formation.takes_passes();
+        let has_fp = match passes {
+            true => self.formation.has_fp(),
+            false => vec![],
+        };
+        if passes && decode_answers(&self.passes, id).passed(me, &has_fp) {
             return None;
         }
         let mut out = Bids {
@@ -581,7 +606,18 @@ impl Agent {
                 _ => {}
             }
         }
-        (out.count > 0 || self.cfg.rounds_wait_for_answers()).then_some(out)
+        if out.count > 0 || !self.cfg.rounds_wait_for_answers() {
+            return (out.count > 0).then_some(out);
+        }
+        // Nothing to bid, and none of the robots in sight has an FP: nothing to bid until one
+        // has.
+        let sees_no_fp = seen
+            .iter()
+            .all(|s| !has_fp.get(s.robot).copied().unwrap_or(false));
+        if passes && sees_no_fp {
+            out.set_pass(PASS_ROUNDS, seen.iter().map(|s| s.robot as u16));
+        }
+        Some(out)
     }
 
     /// Whether the FP these errors point at is free as far as this robot's scan shows: no
@@ -953,9 +989,15 @@ fn hear_newest(newest: &[Flags], epoch: u32, fl: Option<usize>) -> Heard {
 }
 
 /// The answers to round `id`: who answered, and their bids as plain values (malformed
-/// entries dropped), by robot whatever order the messages came in.
+/// entries dropped), by robot whatever order the messages came in; and the passes of earlier
+/// rounds that stand for it.
 fn decode_answers(msgs: &[Bids], id: RoundId) -> Answers {
     let mut out = Answers::default();
+    for m in msgs.iter().filter(|m| {
+        m.epoch == id.epoch && m.count == 0 && m.round < id.round && id.round <= m.last_round()
+    }) {
+        out.add_pass(m.robot as usize, m.neighbours().iter().map(|&n| n as usize));
+    }
     for m in msgs
         .iter()
         .filter(|m| m.epoch == id.epoch && m.round == id.round)

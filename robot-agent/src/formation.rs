@@ -166,6 +166,11 @@ impl Formation {
         self.rounds.open(step);
     }
 
+    #[cfg(test)]
+    pub(crate) fn close_round_for_test(&mut self) {
+        self.rounds.close();
+    }
+
     /// The robots that answer the open round: those without an FP in an assignment that
     /// takes bids (in the first election every robot of the run, from 0), ascending.
     pub fn answering(&self) -> Vec<usize> {
@@ -189,6 +194,32 @@ impl Formation {
         out.sort_unstable();
         out.dedup();
         out
+    }
+
+    /// Which robots have an FP in an assignment that takes bids, by robot index (a robot
+    /// beyond the end has none): a pass ([`Answers::passed`]) holds while none it names has.
+    pub fn has_fp(&self) -> Vec<bool> {
+        let mut out = vec![];
+        for a in self.bidding() {
+            for &r in a.robot_of_fp.iter().flatten() {
+                if r >= out.len() {
+                    out.resize(r + 1, false);
+                }
+                out[r] = true;
+            }
+        }
+        out
+    }
+
+    /// Whether the open round may be answered by a pass: every assignment that takes bids
+    /// goes FP by FP from the LLs in sight (not the election of the FL, where every robot
+    /// bids, nor the global assignment after the FL failed, bid from the FL's marker).
+    pub fn takes_passes(&self) -> bool {
+        let bidding = self.bidding();
+        !bidding.is_empty()
+            && bidding
+                .iter()
+                .all(|a| a.phase == Phase::Assigning && !a.global)
     }
 
     /// The assignments that take bids in the open round.
@@ -231,7 +262,11 @@ impl Formation {
         let mut heard_in_round: Option<Answers> = None;
         let due = self.rounds.due(step, || {
             let a = answers(id);
-            let all = a.all_of(&self.answering());
+            let all = if self.takes_passes() {
+                a.all_of_or_passed(&self.answering(), &self.has_fp())
+            } else {
+                a.all_of(&self.answering())
+            };
             heard_in_round = Some(a);
             all
         });

@@ -9,6 +9,7 @@
 //! they opened at, so agents that close a round at different steps still agree on it.
 
 use crate::assignment::Bid;
+use core::ops::Range;
 
 /// Which round: its assignment epoch and its number within it (from 0). Ordered as they
 /// happen.
@@ -24,6 +25,11 @@ pub struct Answers {
     pub bids: Vec<Bid>,
     /// The robots that answered, with bids or without, ascending, each once.
     pub from: Vec<usize>,
+    /// Passes sent in an earlier round of the epoch that stand for this one too if they
+    /// still hold (see [`Answers::passed`]): the robot, and the range of `pass_neighbours`
+    /// holding the robots it names. By robot once [`Answers::add_pass`] is done.
+    pub passes: Vec<(usize, Range<usize>)>,
+    pub pass_neighbours: Vec<usize>,
 }
 
 impl From<Vec<Bid>> for Answers {
@@ -32,7 +38,11 @@ impl From<Vec<Bid>> for Answers {
         let mut from: Vec<usize> = bids.iter().map(|b| b.robot).collect();
         from.sort_unstable();
         from.dedup();
-        Answers { bids, from }
+        Answers {
+            bids,
+            from,
+            ..Answers::default()
+        }
     }
 }
 
@@ -46,6 +56,36 @@ impl Answers {
     /// Whether every robot of `expected` (any order) answered.
     pub fn all_of(&self, expected: &[usize]) -> bool {
         expected.iter().all(|r| self.from.binary_search(r).is_ok())
+    }
+
+    /// Whether every robot of `expected` answered, or stands by a pass that holds.
+    pub fn all_of_or_passed(&self, expected: &[usize], has_fp: &[bool]) -> bool {
+        expected
+            .iter()
+            .all(|r| self.from.binary_search(r).is_ok() || self.passed(*r, has_fp))
+    }
+
+    /// Records a pass of `robot`'s naming `neighbours`, keeping the passes by robot.
+    pub fn add_pass(&mut self, robot: usize, neighbours: impl IntoIterator<Item = usize>) {
+        let start = self.pass_neighbours.len();
+        self.pass_neighbours.extend(neighbours);
+        let at = self.passes.partition_point(|(r, _)| *r <= robot);
+        self.passes
+            .insert(at, (robot, start..self.pass_neighbours.len()));
+    }
+
+    /// Whether `robot` stands by a pass that holds, `has_fp` telling which robots have an FP
+    /// (one beyond its end has none): a pass holds while none of the robots it names has.
+    pub fn passed(&self, robot: usize, has_fp: &[bool]) -> bool {
+        let from = self.passes.partition_point(|(r, _)| *r < robot);
+        self.passes[from..]
+            .iter()
+            .take_while(|(r, _)| *r == robot)
+            .any(|(_, names)| {
+                self.pass_neighbours[names.clone()]
+                    .iter()
+                    .all(|&n| !has_fp.get(n).copied().unwrap_or(false))
+            })
     }
 }
 
@@ -167,5 +207,27 @@ mod tests {
         assert!(!a.all_of(&[2, 3]));
         assert!(a.all_of(&[]));
         assert!(RoundId { epoch: 1, round: 0 } > RoundId { epoch: 0, round: 9 });
+    }
+
+    #[test]
+    fn a_pass_answers_until_a_robot_it_names_has_an_fp() {
+        let mut a = Answers {
+            from: vec![1],
+            ..Answers::default()
+        };
+        a.add_pass(3, [2, 5]);
+        a.add_pass(0, [4]);
+        assert_eq!(a.passes.iter().map(|p| p.0).collect::<Vec<_>>(), [0, 3]);
+        // Robots 0 (the FL) and 1 have FPs.
+        let mut has_fp = vec![true, true, false, false, false, false];
+        assert!(a.all_of_or_passed(&[1, 3], &has_fp));
+        assert!(!a.all_of(&[1, 3]), "robot 3 sent nothing this round");
+        assert!(!a.all_of_or_passed(&[1, 3, 4], &has_fp), "robot 4: nothing");
+        has_fp[5] = true;
+        assert!(!a.all_of_or_passed(&[1, 3], &has_fp), "robot 5 has an FP");
+        // A second pass of robot 3's, naming a robot beyond what `has_fp` covers: it holds.
+        a.add_pass(3, [40]);
+        assert!(a.passed(3, &has_fp));
+        assert!(!a.passed(2, &has_fp) && !a.passed(9, &has_fp));
     }
 }

@@ -157,10 +157,37 @@ fn a_bid_counts_only_the_leaders_in_sight() {
     // step whoever answered: it does not answer.
     assert_eq!(a.cfg.round_timeout_steps, 1);
     assert!(a.make_bids(&scan(), &[]).is_none());
-    // In realtime the round waits for every answer: it answers with no bid.
+    // In realtime the round waits for every answer: it answers with no bid. With none in
+    // sight it can bid for nothing until one it sees has an FP: a pass naming those it sees.
     a.cfg.round_timeout_steps = 250;
     let b = a.make_bids(&scan(), &[]).unwrap();
     assert_eq!((b.count, b.epoch, b.round, b.robot), (0, 0, 0, 2));
+    assert_eq!((b.pass_rounds, b.neighbours()), (PASS_ROUNDS, &[][..]));
+    let nobody = [Sighting {
+        robot: 3,
+        rel_m: DVec2::new(0.5, 0.0),
+    }];
+    let b = a.make_bids(&scan(), &nobody).unwrap();
+    assert_eq!(
+        (b.count, b.pass_rounds, b.neighbours()),
+        (0, 16, &[3u16][..])
+    );
+    // While it holds, the robot sends nothing, even with its LLs in sight; once a robot it
+    // named has an FP it answers again.
+    a.passes.push(b);
+    a.formation.close_round_for_test();
+    a.formation.open_round_for_test(8);
+    assert_eq!(a.formation.open_round().map(|r| r.round), Some(1));
+    assert!(a.make_bids(&scan(), &seen).is_none(), "its pass stands");
+    a.formation.current.robot_of_fp[2] = Some(3);
+    assert_eq!(
+        a.make_bids(&scan(), &nobody)
+            .map(|b| (b.count, b.pass_rounds)),
+        Some((0, 0)),
+        "an answer for this round alone: robot 3, in sight, has an FP"
+    );
+    a.formation.current.robot_of_fp[2] = None;
+    a.passes.clear();
     a.own = None;
     assert_eq!(
         a.make_bids(&scan(), &seen).map(|b| b.count),
@@ -261,15 +288,21 @@ proptest! {
 
 /// `robots` robots in realtime, one at each FP of an equilateral lattice, in order.
 fn realtime_lattice(robots: usize) -> Scenario {
-    let shape = shared_types::shape::Shape::new(ShapeKind::Equilateral, robots, 0.36);
+    realtime_shape(ShapeKind::Equilateral, robots)
+}
+
+/// `robots` robots in realtime, one at each FP of shape `kind`, in order.
+fn realtime_shape(kind: ShapeKind, robots: usize) -> Scenario {
+    let shape = shared_types::shape::Shape::new(kind, robots, 0.36);
     let poses: String = shape
         .ideal_m
         .iter()
         .map(|p| format!("[[robots]]\npose = [{:.3}, {:.3}, 0.0]\n", p.x, p.y))
         .collect();
     let text = format!(
-        "name = \"lattice\"\nmode = \"realtime\"\n[formation]\nshape = \"equilateral\"\n\
-         destination = [5.0, 0.0]\n[leader]\nwaypoints = [[0.0, 0.0], [5.0, 0.0]]\n{poses}"
+        "name = \"lattice\"\nmode = \"realtime\"\n[formation]\nshape = \"{}\"\n\
+         destination = [5.0, 0.0]\n[leader]\nwaypoints = [[0.0, 0.0], [5.0, 0.0]]\n{poses}",
+        kind.name()
     );
     parse(&text, &[]).unwrap()
 }
@@ -284,38 +317,74 @@ proptest! {
         delays in proptest::collection::vec(0u64..10, 7 * 7 * 200),
         skips in proptest::collection::vec(proptest::bool::weighted(0.3), 7 * 200),
     ) {
-        let n = 7;
-        let s = realtime_lattice(n);
-        let mut agents: Vec<Agent> = (0..n).map(|i| Agent::new(AgentConfig::from_scenario(&s, i))).collect();
-        let markers: Vec<Option<Pose>> = s.robots.iter().map(|r| Some(r.pose())).collect();
-        // Everything sent: (step it arrives at agent i, for i), the message.
-        let mut sent: Vec<(Vec<u64>, Bids)> = vec![];
-        let mut flags: Vec<Flags> = vec![];
-        for k in 0..200u64 {
-            let mut out_flags = vec![];
-            for (i, a) in agents.iter_mut().enumerate() {
-                if skips[i * 200 + k as usize] {
-                    continue;
-                }
-                let heard: Vec<Bids> = sent.iter().filter(|(at, _)| at[i] <= k).map(|(_, b)| *b).collect();
-                let out = a.step(&Inputs { step: k, t_s: k as f64 * 0.02, scan: scan(), markers: &markers, bids: &heard, flags: &flags, departed: &[] });
-                if let Some(b) = out.bids {
-                    let at = (0..n).map(|j| k + 1 + delays[((i * n + j) * 200) + k as usize]).collect();
-                    sent.push((at, b));
-                }
-                out_flags.push(out.flags);
-            }
-            flags.extend(out_flags);
-        }
-        let first = agents[0].assignment().clone();
-        prop_assert_eq!(first.phase, Phase::Done);
-        for a in &agents {
-            prop_assert_eq!(a.assignment(), &first);
-        }
-        let mut robots: Vec<usize> = first.robot_of_fp.iter().flatten().copied().collect();
-        robots.sort_unstable();
-        prop_assert_eq!(robots, (0..n).collect::<Vec<_>>());
+        assign_late(&realtime_lattice(7), &delays, &skips)?;
     }
+
+    /// The same along a line of 10, where the robots beyond R_scan (1 m) of the front pass:
+    /// a robot whose pass holds sends nothing, and the others close the round without it.
+    #[test]
+    fn passes_do_not_split_the_assignment(
+        delays in proptest::collection::vec(0u64..10, 10 * 10 * 400),
+        skips in proptest::collection::vec(proptest::bool::weighted(0.3), 10 * 400),
+    ) {
+        let sent = assign_late(&realtime_shape(ShapeKind::Line, 10), &delays, &skips)?;
+        prop_assert!(sent.iter().any(|b| b.pass_rounds > 1), "no pass was sent");
+    }
+}
+
+/// Runs the agents of `s` in realtime, each answer reaching agent j `1 + delays[..]` steps
+/// after it was sent, agent i skipping the steps `skips` says (as many steps as `skips` has
+/// for each robot); checks that every agent then holds the same complete assignment, one
+/// robot to each FP. Returns every answer sent.
+fn assign_late(s: &Scenario, delays: &[u64], skips: &[bool]) -> Result<Vec<Bids>, TestCaseError> {
+    let n = s.robots.len();
+    let steps = skips.len() / n;
+    let mut agents: Vec<Agent> = (0..n)
+        .map(|i| Agent::new(AgentConfig::from_scenario(s, i)))
+        .collect();
+    let markers: Vec<Option<Pose>> = s.robots.iter().map(|r| Some(r.pose())).collect();
+    // Everything sent: (step it arrives at agent i, for i), the message.
+    let mut sent: Vec<(Vec<u64>, Bids)> = vec![];
+    let mut flags: Vec<Flags> = vec![];
+    for k in 0..steps as u64 {
+        let mut out_flags = vec![];
+        for (i, a) in agents.iter_mut().enumerate() {
+            if skips[i * steps + k as usize] {
+                continue;
+            }
+            let heard: Vec<Bids> = sent
+                .iter()
+                .filter(|(at, _)| at[i] <= k)
+                .map(|(_, b)| *b)
+                .collect();
+            let out = a.step(&Inputs {
+                step: k,
+                t_s: k as f64 * 0.02,
+                scan: scan(),
+                markers: &markers,
+                bids: &heard,
+                flags: &flags,
+                departed: &[],
+            });
+            if let Some(b) = out.bids {
+                let at = (0..n)
+                    .map(|j| k + 1 + delays[((i * n + j) * steps) + k as usize])
+                    .collect();
+                sent.push((at, b));
+            }
+            out_flags.push(out.flags);
+        }
+        flags.extend(out_flags);
+    }
+    let first = agents[0].assignment().clone();
+    prop_assert_eq!(first.phase, Phase::Done);
+    for a in &agents {
+        prop_assert_eq!(a.assignment(), &first);
+    }
+    let mut robots: Vec<usize> = first.robot_of_fp.iter().flatten().copied().collect();
+    robots.sort_unstable();
+    prop_assert_eq!(robots, (0..n).collect::<Vec<_>>());
+    Ok(sent.into_iter().map(|(_, b)| b).collect())
 }
 
 #[test]

@@ -17,39 +17,96 @@ pub struct BidEntry {
     pub cost_m: f32,
 }
 
+/// Most robots a pass ([`Bids::pass_rounds`]) names.
+pub const MAX_PASS_NEIGHBOURS: usize = 48;
+
 /// One agent's answer in round `round` of assignment epoch `epoch`: its bids, none if it has
 /// nothing to bid (an answer all the same: a round closes once every robot expected to answer
 /// has, so that every agent resolves it with the same bids).
-#[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend)]
+///
+/// An answer without a bid can be a pass: it also stands for the `pass_rounds - 1` rounds
+/// after `round`, as long as none of the robots it names (`neighbours`: those its robot sees)
+/// has an FP in an assignment that takes bids. A robot bids only for FPs whose LLs it sees,
+/// and LLs are robots with FPs: until one of those it sees has one, it has nothing to bid and
+/// sends nothing. Every agent tells from the same assignments whether a pass still holds.
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
 #[repr(C)]
 pub struct Bids {
     pub epoch: u32,
     pub round: u32,
     pub robot: u16,
     pub count: u16,
-    pub _pad: u32,
+    /// Rounds this answer stands for, from `round` (0 or 1: that round alone).
+    pub pass_rounds: u16,
+    pub neighbour_count: u16,
     pub entries: [BidEntry; MAX_BID_ENTRIES],
+    pub neighbours: [u16; MAX_PASS_NEIGHBOURS],
+}
+
+impl Default for Bids {
+    fn default() -> Self {
+        Self {
+            epoch: 0,
+            round: 0,
+            robot: 0,
+            count: 0,
+            pass_rounds: 0,
+            neighbour_count: 0,
+            entries: [BidEntry::default(); MAX_BID_ENTRIES],
+            neighbours: [0; MAX_PASS_NEIGHBOURS],
+        }
+    }
 }
 
 impl Bids {
     pub fn entries(&self) -> &[BidEntry] {
         &self.entries[..(self.count as usize).min(MAX_BID_ENTRIES)]
     }
-    /// This answer with only its used entries read, the rest zero (as [`Bids::push`] leaves
-    /// them): most answers of a round carry no bid, and the unused entries are 4 of the 5
-    /// cache lines of a message that another CPU wrote.
+    /// The robots a pass names.
+    pub fn neighbours(&self) -> &[u16] {
+        &self.neighbours[..(self.neighbour_count as usize).min(MAX_PASS_NEIGHBOURS)]
+    }
+    /// The last round of its epoch this answer stands for.
+    pub fn last_round(&self) -> u32 {
+        self.round
+            .saturating_add((self.pass_rounds as u32).saturating_sub(1))
+    }
+    /// This answer with only its used entries and neighbours read, the rest zero (as
+    /// [`Bids::push`] leaves them): most answers of a round carry no bid, and the unused
+    /// entries are most of the cache lines of a message that another CPU wrote.
     pub fn used_copy(&self) -> Self {
         let mut c = Bids {
             epoch: self.epoch,
             round: self.round,
             robot: self.robot,
             count: self.count,
-            _pad: self._pad,
-            entries: [BidEntry::default(); MAX_BID_ENTRIES],
+            pass_rounds: self.pass_rounds,
+            neighbour_count: self.neighbour_count,
+            ..Bids::default()
         };
         let used = self.entries();
         c.entries[..used.len()].copy_from_slice(used);
+        let near = self.neighbours();
+        c.neighbours[..near.len()].copy_from_slice(near);
         c
+    }
+    /// Makes this answer a pass for `rounds` rounds naming `neighbours`; false (and no pass)
+    /// if they are more than a message holds.
+    pub fn set_pass(
+        &mut self,
+        rounds: u16,
+        neighbours: impl ExactSizeIterator<Item = u16>,
+    ) -> bool {
+        if neighbours.len() > MAX_PASS_NEIGHBOURS {
+            return false;
+        }
+        self.neighbour_count = 0;
+        for n in neighbours {
+            self.neighbours[self.neighbour_count as usize] = n;
+            self.neighbour_count += 1;
+        }
+        self.pass_rounds = rounds;
+        true
     }
     /// Adds a bid; false if the message is full.
     pub fn push(&mut self, e: BidEntry) -> bool {
@@ -109,7 +166,8 @@ pub struct Flags {
 }
 
 const _: () = assert!(core::mem::size_of::<BidEntry>() == 8);
-const _: () = assert!(core::mem::size_of::<Bids>() == 16 + 8 * MAX_BID_ENTRIES);
+const _: () =
+    assert!(core::mem::size_of::<Bids>() == 16 + 8 * MAX_BID_ENTRIES + 2 * MAX_PASS_NEIGHBOURS);
 const _: () = assert!(core::mem::size_of::<Flags>() == 56);
 
 #[cfg(test)]
@@ -136,6 +194,32 @@ mod tests {
         assert!(b.push(entry(4, 0.25)) && b.push(entry(9, 1.5)));
         assert_eq!(b.used_copy(), b);
         assert_eq!(Bids::default().used_copy(), Bids::default());
+        let mut pass = Bids::default();
+        assert!(pass.set_pass(16, [3u16, 250, 7].into_iter()));
+        assert_eq!(pass.used_copy(), pass);
+    }
+
+    #[test]
+    fn a_pass_stands_for_its_rounds_and_names_its_neighbours() {
+        let mut b = Bids {
+            round: 5,
+            ..Bids::default()
+        };
+        assert_eq!(b.last_round(), 5, "an answer for its round alone");
+        b.pass_rounds = 1;
+        assert_eq!(b.last_round(), 5);
+        assert!(b.set_pass(16, [4u16, 9].into_iter()));
+        assert_eq!((b.last_round(), b.neighbours()), (20, &[4u16, 9][..]));
+        // More robots than a message holds: no pass.
+        let mut c = Bids::default();
+        assert!(!c.set_pass(16, 0..MAX_PASS_NEIGHBOURS as u16 + 1));
+        assert_eq!((c.pass_rounds, c.neighbours()), (0, &[][..]));
+        assert!(c.set_pass(16, 0..MAX_PASS_NEIGHBOURS as u16));
+        // A count beyond the message reads what it holds.
+        c.neighbour_count = u16::MAX;
+        assert_eq!(c.neighbours().len(), MAX_PASS_NEIGHBOURS);
+        c.round = u32::MAX;
+        assert_eq!(c.last_round(), u32::MAX);
     }
 
     #[test]
