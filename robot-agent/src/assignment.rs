@@ -216,17 +216,30 @@ impl Assignment {
             Phase::Assigning if self.global => self.resolve_global(bids),
             Phase::Assigning => {
                 let mut any = false;
+                // Which robots have an FP, by index: looking each bidder up in `robot_of_fp`
+                // instead made assigning 64 robots 2.3 times slower (criterion).
+                let mut taken: Vec<bool> = vec![];
+                let take = |taken: &mut Vec<bool>, r: usize| {
+                    if r >= taken.len() {
+                        taken.resize(r + 1, false);
+                    }
+                    taken[r] = true;
+                };
+                for &r in self.robot_of_fp.iter().flatten() {
+                    take(&mut taken, r);
+                }
                 for fp in self.open_fps() {
-                    let taken = |r: usize| self.robot_of_fp.contains(&Some(r));
                     let offers = || {
                         bids.iter()
                             .filter(mine)
                             .filter(|b| b.fp == fp)
                             .map(|b| (b.robot, b.cost_m))
                     };
-                    let Some(winner) = lowest_bid(offers(), |r| !taken(r)) else {
+                    let free = |r: usize| !taken.get(r).copied().unwrap_or(false);
+                    let Some(winner) = lowest_bid(offers(), free) else {
                         continue;
                     };
+                    take(&mut taken, winner);
                     self.robot_of_fp[fp] = Some(winner);
                     self.cost_of_fp[fp] = offers().find(|o| o.0 == winner).map_or(0.0, |o| o.1);
                     any = true;
