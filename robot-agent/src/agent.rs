@@ -535,9 +535,10 @@ impl Agent {
             return None;
         }
         let passes = self.formation.takes_passes();
-        let has_fp = match passes {
-            true => self.formation.has_fp(),
-            false => vec![],
+        let has_fp = if passes {
+            self.formation.has_fp()
+        } else {
+            vec![]
         };
         if passes && decode_answers(&self.passes, id).passed(me, &has_fp) {
             return None;

@@ -73,6 +73,14 @@ pub fn lowest_bid(
         .map(|(r, _)| r)
 }
 
+/// Sets `out[r]`, growing `out` with `false` as needed.
+fn mark(out: &mut Vec<bool>, r: usize) {
+    if r >= out.len() {
+        out.resize(r + 1, false);
+    }
+    out[r] = true;
+}
+
 impl Assignment {
     /// A new assignment, starting with the leader election.
     pub fn new(kind: ShapeKind, spacing_m: f64) -> Self {
@@ -177,6 +185,13 @@ impl Assignment {
         self.robot_of_fp.first().copied().flatten()
     }
 
+    /// Marks in `out` (by robot index, grown as needed) every robot that has an FP here.
+    pub fn mark_robots_with_fps(&self, out: &mut Vec<bool>) {
+        for &r in self.robot_of_fp.iter().flatten() {
+            mark(out, r);
+        }
+    }
+
     /// The LLs of `fp` that have robots: (robot, the FP's offset from it at full scale).
     pub fn lls_of(&self, fp: usize) -> Vec<(usize, DVec2)> {
         let Some(spec) = self.shape.fps.get(fp) else {
@@ -219,15 +234,7 @@ impl Assignment {
                 // Which robots have an FP, by index: looking each bidder up in `robot_of_fp`
                 // instead made assigning 64 robots 2.3 times slower (criterion).
                 let mut taken: Vec<bool> = vec![];
-                let take = |taken: &mut Vec<bool>, r: usize| {
-                    if r >= taken.len() {
-                        taken.resize(r + 1, false);
-                    }
-                    taken[r] = true;
-                };
-                for &r in self.robot_of_fp.iter().flatten() {
-                    take(&mut taken, r);
-                }
+                self.mark_robots_with_fps(&mut taken);
                 for fp in self.open_fps() {
                     let offers = || {
                         bids.iter()
@@ -239,7 +246,7 @@ impl Assignment {
                     let Some(winner) = lowest_bid(offers(), free) else {
                         continue;
                     };
-                    take(&mut taken, winner);
+                    mark(&mut taken, winner);
                     self.robot_of_fp[fp] = Some(winner);
                     self.cost_of_fp[fp] = offers().find(|o| o.0 == winner).map_or(0.0, |o| o.1);
                     any = true;

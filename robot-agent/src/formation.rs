@@ -201,12 +201,7 @@ impl Formation {
     pub fn has_fp(&self) -> Vec<bool> {
         let mut out = vec![];
         for a in self.bidding() {
-            for &r in a.robot_of_fp.iter().flatten() {
-                if r >= out.len() {
-                    out.resize(r + 1, false);
-                }
-                out[r] = true;
-            }
+            a.mark_robots_with_fps(&mut out);
         }
         out
     }
