@@ -103,20 +103,41 @@ fn lattice_scan(me: usize, poses: &[Pose]) -> [f32; 360] {
 /// A follower's step in the middle of a 256-robot lattice (robot 200), once the formation is
 /// assigned: 256 markers, 256 robots' flags, a dozen robots in sight. At this size an agent
 /// step is mostly its loops over the other robots.
+/// `n` robots at the FPs of an equilateral lattice in open field (`mode`: "lockstep" or
+/// "realtime"): their agents, the camera's markers and each robot's scan.
+struct Lattice {
+    agents: Vec<Agent>,
+    markers: Vec<Option<Pose>>,
+    scans: Vec<[f32; 360]>,
+}
+
+impl Lattice {
+    fn new(n: usize, mode: &str) -> Self {
+        let s = parse(&open_field(n, 10.0, 0.02, mode), &[]).unwrap();
+        let poses: Vec<Pose> = s.robots.iter().map(|r| r.pose()).collect();
+        Self {
+            agents: (0..n)
+                .map(|i| Agent::new(AgentConfig::from_scenario(&s, i)))
+                .collect(),
+            markers: poses.iter().copied().map(Some).collect(),
+            scans: (0..n).map(|i| lattice_scan(i, &poses)).collect(),
+        }
+    }
+
+    fn view(&self, i: usize) -> ScanView<'_> {
+        ScanView {
+            angle_min_rad: -core::f64::consts::PI,
+            angle_increment_rad: core::f64::consts::TAU / 360.0,
+            ranges_m: &self.scans[i],
+        }
+    }
+}
+
 fn agent_step_256(c: &mut Criterion) {
     let n = 256;
-    let s = parse(&open_field(n, 10.0, 0.02, "lockstep"), &[]).unwrap();
-    let poses: Vec<Pose> = s.robots.iter().map(|r| r.pose()).collect();
-    let markers: Vec<Option<Pose>> = poses.iter().copied().map(Some).collect();
-    let scans: Vec<[f32; 360]> = (0..n).map(|i| lattice_scan(i, &poses)).collect();
-    let view = |i: usize| ScanView {
-        angle_min_rad: -core::f64::consts::PI,
-        angle_increment_rad: core::f64::consts::TAU / 360.0,
-        ranges_m: &scans[i],
-    };
-    let mut agents: Vec<Agent> = (0..n)
-        .map(|i| Agent::new(AgentConfig::from_scenario(&s, i)))
-        .collect();
+    let l = Lattice::new(n, "lockstep");
+    let (markers, view) = (&l.markers, |i| l.view(i));
+    let mut agents = l.agents.clone();
     // The election and every round, each agent hearing every flag and bid of the step before.
     let (mut bids, mut flags) = (vec![], vec![]);
     let mut k = 0u64;
@@ -125,7 +146,7 @@ fn agent_step_256(c: &mut Criterion) {
         let mut out_bids = vec![];
         let mut out_flags = vec![];
         for (i, a) in agents.iter_mut().enumerate() {
-            let o = a.step(&inputs(k, view(i), &markers, &bids, &flags));
+            let o = a.step(&inputs(k, view(i), markers, &bids, &flags));
             out_bids.extend(o.bids);
             out_flags.push(o.flags);
         }
@@ -143,10 +164,60 @@ fn agent_step_256(c: &mut Criterion) {
             k += 1;
             // Every robot heard from in the step before, as in a run (a few ns a flag).
             flags.iter_mut().for_each(|f| f.step = k - 1);
-            let o = a.step(&inputs(k, scan, &markers, &[], &flags));
+            let o = a.step(&inputs(k, scan, markers, &[], &flags));
             black_box(o.v_mps);
         })
     });
+}
+
+/// The realtime election of a 256-robot lattice, every agent's steps until all are assigned
+/// (48 steps, the passes included): each agent hears every answer sent in the steps before and
+/// keeps those of rounds it has not closed, as the adapter does. The agents' side of the
+/// election; what iceoryx2 costs to carry the answers is not in it.
+fn election_256(c: &mut Criterion) {
+    let n = 256;
+    let l = Lattice::new(n, "realtime");
+    let (markers, view, agents) = (&l.markers, |i| l.view(i), &l.agents);
+    let assigned = |a: &Agent| a.assignment().open_fps().is_empty() && !a.formation().round_open();
+    let elect = |mut agents: Vec<Agent>| {
+        let mut kept: Vec<Vec<Bids>> = vec![vec![]; n];
+        let mut flags: Vec<Flags> = vec![];
+        let mut k = 0u64;
+        while k < 300 && !agents.iter().all(assigned) {
+            let (mut sent, mut out_flags) = (vec![], vec![]);
+            for (i, a) in agents.iter_mut().enumerate() {
+                let o = a.step(&inputs(k, view(i), markers, &kept[i], &flags));
+                sent.extend(o.bids);
+                out_flags.push(o.flags);
+            }
+            for (a, bids) in agents.iter().zip(kept.iter_mut()) {
+                let from = a.formation().round_id();
+                bids.retain(|b| (b.epoch, b.last_round()) >= (from.epoch, from.round));
+                bids.extend_from_slice(&sent);
+            }
+            flags = out_flags;
+            k += 1;
+        }
+        (k, agents)
+    };
+    let (steps, done) = elect(agents.clone());
+    assert!(
+        done.iter().all(assigned) && done.iter().all(|a| a.assignment() == done[0].assignment()),
+        "the election ends, every agent with the same assignment ({steps} steps)"
+    );
+    let mut group = c.benchmark_group("election");
+    group.sample_size(10);
+    group.bench_function(
+        "256 robots in a lattice, realtime, every agent's steps",
+        |b| {
+            b.iter_batched(
+                || agents.clone(),
+                |a| black_box(elect(a).0),
+                criterion::BatchSize::LargeInput,
+            )
+        },
+    );
+    group.finish();
 }
 
 /// Assigning 64 robots to an equilateral lattice: the election, then rounds until done.
@@ -184,5 +255,11 @@ fn assignment(c: &mut Criterion) {
     });
 }
 
-criterion_group!(benches, agent_step, agent_step_256, assignment);
+criterion_group!(
+    benches,
+    agent_step,
+    agent_step_256,
+    election_256,
+    assignment
+);
 criterion_main!(benches);

@@ -994,11 +994,10 @@ fn hear_newest(newest: &[Flags], epoch: u32, fl: Option<usize>) -> Heard {
 /// rounds that stand for it.
 fn decode_answers(msgs: &[Bids], id: RoundId) -> Answers {
     let mut out = Answers::default();
-    for m in msgs.iter().filter(|m| {
+    let passes = msgs.iter().filter(|m| {
         m.epoch == id.epoch && m.count == 0 && m.round < id.round && id.round <= m.last_round()
-    }) {
-        out.add_pass(m.robot as usize, m.neighbours().iter().map(|&n| n as usize));
-    }
+    });
+    out.add_passes(passes.map(|m| (m.robot as usize, m.neighbours())));
     for m in msgs
         .iter()
         .filter(|m| m.epoch == id.epoch && m.round == id.round)

@@ -183,13 +183,11 @@ impl Formation {
                 }
                 continue;
             }
-            let mut taken: Vec<usize> = a.robot_of_fp.iter().flatten().copied().collect();
-            taken.sort_unstable();
-            out.extend(
-                self.members
-                    .iter()
-                    .filter(|m| taken.binary_search(m).is_err()),
-            );
+            // A mask, not a sorted list to search: this runs every step of an open round.
+            let mut taken = vec![];
+            a.mark_robots_with_fps(&mut taken);
+            let free = |m: &&usize| !taken.get(**m).copied().unwrap_or(false);
+            out.extend(self.members.iter().filter(free));
         }
         out.sort_unstable();
         out.dedup();

@@ -27,9 +27,10 @@ pub struct Answers {
     pub from: Vec<usize>,
     /// Passes sent in an earlier round of the epoch that stand for this one too if they
     /// still hold (see [`Answers::passed`]): the robot, and the range of `pass_neighbours`
-    /// holding the robots it names. By robot once [`Answers::add_pass`] is done.
+    /// holding the robots it names. By robot once [`Answers::add_passes`] is done.
     pub passes: Vec<(usize, Range<usize>)>,
-    pub pass_neighbours: Vec<usize>,
+    /// Robot indices as a pass carries them.
+    pub pass_neighbours: Vec<u16>,
 }
 
 impl From<Vec<Bid>> for Answers {
@@ -65,13 +66,16 @@ impl Answers {
             .all(|r| self.from.binary_search(r).is_ok() || self.passed(*r, has_fp))
     }
 
-    /// Records a pass of `robot`'s naming `neighbours`, keeping the passes by robot.
-    pub fn add_pass(&mut self, robot: usize, neighbours: impl IntoIterator<Item = usize>) {
-        let start = self.pass_neighbours.len();
-        self.pass_neighbours.extend(neighbours);
-        let at = self.passes.partition_point(|(r, _)| *r <= robot);
-        self.passes
-            .insert(at, (robot, start..self.pass_neighbours.len()));
+    /// Records passes, each a robot and the robots it names, keeping the passes by robot (a
+    /// robot's in the order given). All at once: an election step decodes some 250 passes,
+    /// naming 4,900 robots in all, and putting each in its place as it came moved 750 KB.
+    pub fn add_passes<'a>(&mut self, passes: impl IntoIterator<Item = (usize, &'a [u16])>) {
+        for (robot, names) in passes {
+            let start = self.pass_neighbours.len();
+            self.pass_neighbours.extend_from_slice(names);
+            self.passes.push((robot, start..self.pass_neighbours.len()));
+        }
+        self.passes.sort_by_key(|p| p.0);
     }
 
     /// Whether `robot` stands by a pass that holds, `has_fp` telling which robots have an FP
@@ -84,7 +88,7 @@ impl Answers {
             .any(|(_, names)| {
                 self.pass_neighbours[names.clone()]
                     .iter()
-                    .all(|&n| !has_fp.get(n).copied().unwrap_or(false))
+                    .all(|&n| !has_fp.get(n as usize).copied().unwrap_or(false))
             })
     }
 }
@@ -215,8 +219,7 @@ mod tests {
             from: vec![1],
             ..Answers::default()
         };
-        a.add_pass(3, [2, 5]);
-        a.add_pass(0, [4]);
+        a.add_passes([(3, &[2, 5][..]), (0, &[4][..])]);
         assert_eq!(a.passes.iter().map(|p| p.0).collect::<Vec<_>>(), [0, 3]);
         // Robots 0 (the FL) and 1 have FPs.
         let mut has_fp = vec![true, true, false, false, false, false];
@@ -226,7 +229,7 @@ mod tests {
         has_fp[5] = true;
         assert!(!a.all_of_or_passed(&[1, 3], &has_fp), "robot 5 has an FP");
         // A second pass of robot 3's, naming a robot beyond what `has_fp` covers: it holds.
-        a.add_pass(3, [40]);
+        a.add_passes([(3, &[40][..])]);
         assert!(a.passed(3, &has_fp));
         assert!(!a.passed(2, &has_fp) && !a.passed(9, &has_fp));
     }

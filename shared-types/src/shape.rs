@@ -129,19 +129,30 @@ fn choose_lls(kind: ShapeKind, ideal: &[DVec2], j: usize) -> Vec<usize> {
         (_, 0) => vec![],
         (ShapeKind::Line, _) | (_, 1) => vec![j - 1],
         _ => {
-            // The two smallest of (distance, index): two passes, not a sort of every earlier
-            // FP (a sort made a 256-robot shape cost milliseconds, and a shape is built at
-            // every election, rebuild and morph).
-            let d = |a: usize| ideal[a].distance(ideal[j]);
-            let nearest = |skip: Option<usize>| {
-                (0..j)
-                    .filter(|&a| Some(a) != skip)
-                    .min_by(|&a, &b| d(a).total_cmp(&d(b)).then(a.cmp(&b)))
-                    .expect("j >= 2 earlier FPs")
-            };
-            let first = nearest(None);
-            let second = nearest(Some(first));
-            vec![first.min(second), first.max(second)]
+            // The two smallest of (distance, index), looking back from j - 1. The rows run
+            // backwards from the FL (x never grows with the index), so once an earlier FP
+            // lies further ahead in x alone than the second nearest is away, so does every
+            // FP before it: a 256-robot shape looks at two rows for each FP, not at all those
+            // before it (that was 0.4 ms, in every agent at the same step of an election).
+            let key = |a: usize| (ideal[a].distance(ideal[j]), a);
+            let less =
+                |x: (f64, usize), y: (f64, usize)| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)).is_lt();
+            let (mut first, mut second) = (key(j - 1), key(j - 2));
+            if less(second, first) {
+                (first, second) = (second, first);
+            }
+            for a in (0..j - 2).rev() {
+                if ideal[a].x - ideal[j].x > second.0 {
+                    break;
+                }
+                let k = key(a);
+                if less(k, first) {
+                    (first, second) = (k, first);
+                } else if less(k, second) {
+                    second = k;
+                }
+            }
+            vec![first.1.min(second.1), first.1.max(second.1)]
         }
     }
 }
