@@ -100,9 +100,6 @@ fn lattice_scan(me: usize, poses: &[Pose]) -> [f32; 360] {
     ranges
 }
 
-/// A follower's step in the middle of a 256-robot lattice (robot 200), once the formation is
-/// assigned: 256 markers, 256 robots' flags, a dozen robots in sight. At this size an agent
-/// step is mostly its loops over the other robots.
 /// `n` robots at the FPs of an equilateral lattice in open field (`mode`: "lockstep" or
 /// "realtime"): their agents, the camera's markers and each robot's scan.
 struct Lattice {
@@ -133,6 +130,9 @@ impl Lattice {
     }
 }
 
+/// A follower's step in the middle of a 256-robot lattice (robot 200), once the formation is
+/// assigned: 256 markers, 256 robots' flags, a dozen robots in sight. At this size an agent
+/// step is mostly its loops over the other robots.
 fn agent_step_256(c: &mut Criterion) {
     let n = 256;
     let l = Lattice::new(n, "lockstep");
@@ -192,7 +192,7 @@ fn election_256(c: &mut Criterion) {
             }
             for (a, bids) in agents.iter().zip(kept.iter_mut()) {
                 let from = a.formation().round_id();
-                bids.retain(|b| (b.epoch, b.last_round()) >= (from.epoch, from.round));
+                bids.retain(|b| from.may_be_answered_by(b));
                 bids.extend_from_slice(&sent);
             }
             flags = out_flags;

@@ -194,7 +194,7 @@ pub fn run(args: &ChildArgs) -> Result<(), OpenError> {
         // (Keeping every bid of the last steps made 4,000 of them to look through each step
         // of a 256-robot election.)
         let from = agent.formation().round_id();
-        bids.retain(|b| (b.epoch, b.last_round()) >= (from.epoch, from.round));
+        bids.retain(|b| from.may_be_answered_by(b));
         // A member silent past the heartbeat: is its agent still on its flags service?
         let suspects = agent.suspects(k);
         if !suspects.is_empty() {

@@ -266,8 +266,7 @@ impl Agent {
             None
         };
         let now = self.formation.round_id();
-        self.passes
-            .retain(|p| (p.epoch, p.last_round()) >= (now.epoch, now.round));
+        self.passes.retain(|p| now.may_be_answered_by(p));
         self.passes
             .extend(bids.iter().filter(|b| b.pass_rounds > 1).copied());
 

@@ -10,6 +10,7 @@
 
 use crate::assignment::Bid;
 use core::ops::Range;
+use shared_types::msg::agent_to_agent::Bids;
 
 /// Which round: its assignment epoch and its number within it (from 0). Ordered as they
 /// happen.
@@ -17,6 +18,14 @@ use core::ops::Range;
 pub struct RoundId {
     pub epoch: u32,
     pub round: u32,
+}
+
+impl RoundId {
+    /// Whether answer `b` may stand for this round or a later one (a pass stands for rounds
+    /// after its own): those that cannot are of no use once this round is reached.
+    pub fn may_be_answered_by(&self, b: &Bids) -> bool {
+        (b.epoch, b.last_round()) >= (self.epoch, self.round)
+    }
 }
 
 /// What an agent heard in one round.
