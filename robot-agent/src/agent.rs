@@ -993,14 +993,18 @@ fn hear_newest(newest: &[Flags], epoch: u32, fl: Option<usize>) -> Heard {
 /// rounds that stand for it.
 fn decode_answers(msgs: &[Bids], id: RoundId) -> Answers {
     let mut out = Answers::default();
+    let answers = msgs
+        .iter()
+        .filter(|m| m.epoch == id.epoch && m.round == id.round);
+    let answers: Vec<&Bids> = answers.collect();
+    out.from.reserve(answers.len());
+    out.bids
+        .reserve(answers.iter().map(|m| m.entries().len()).sum());
     let passes = msgs.iter().filter(|m| {
         m.epoch == id.epoch && m.count == 0 && m.round < id.round && id.round <= m.last_round()
     });
     out.add_passes(passes.map(|m| (m.robot as usize, m.neighbours())));
-    for m in msgs
-        .iter()
-        .filter(|m| m.epoch == id.epoch && m.round == id.round)
-    {
+    for m in answers {
         out.from.push(m.robot as usize);
         for e in m.entries() {
             let Some(shape) = ShapeKind::from_code(e.shape) else {

@@ -187,8 +187,15 @@ impl Assignment {
 
     /// Marks in `out` (by robot index, grown as needed) every robot that has an FP here.
     pub fn mark_robots_with_fps(&self, out: &mut Vec<bool>) {
+        // Grown once to the largest robot: grown as each larger one came, it reallocated
+        // some eight times a call, and this runs several times an agent-step in an election.
+        if let Some(&top) = self.robot_of_fp.iter().flatten().max() {
+            if top >= out.len() {
+                out.resize(top + 1, false);
+            }
+        }
         for &r in self.robot_of_fp.iter().flatten() {
-            mark(out, r);
+            out[r] = true;
         }
     }
 
@@ -235,13 +242,23 @@ impl Assignment {
                 // instead made assigning 64 robots 2.3 times slower (criterion).
                 let mut taken: Vec<bool> = vec![];
                 self.mark_robots_with_fps(&mut taken);
-                for fp in self.open_fps() {
-                    let offers = || {
-                        bids.iter()
-                            .filter(mine)
-                            .filter(|b| b.fp == fp)
-                            .map(|b| (b.robot, b.cost_m))
-                    };
+                let open = self.open_fps();
+                // The bids for open FPs, by FP and otherwise in the order heard: looking
+                // through every bid for each open FP was 40,000 instructions a round at 256
+                // robots.
+                let mut is_open = vec![false; self.shape.len()];
+                open.iter().for_each(|&fp| is_open[fp] = true);
+                let mut heard: Vec<(usize, usize, f64)> = bids
+                    .iter()
+                    .filter(mine)
+                    .filter(|b| is_open.get(b.fp).copied().unwrap_or(false))
+                    .map(|b| (b.fp, b.robot, b.cost_m))
+                    .collect();
+                heard.sort_by_key(|h| h.0);
+                for fp in open {
+                    let from = heard.partition_point(|h| h.0 < fp);
+                    let to = heard.partition_point(|h| h.0 <= fp);
+                    let offers = || heard[from..to].iter().map(|h| (h.1, h.2));
                     let free = |r: usize| !taken.get(r).copied().unwrap_or(false);
                     let Some(winner) = lowest_bid(offers(), free) else {
                         continue;

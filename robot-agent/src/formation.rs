@@ -174,7 +174,8 @@ impl Formation {
     /// The robots that answer the open round: those without an FP in an assignment that
     /// takes bids (in the first election every robot of the run, from 0), ascending.
     pub fn answering(&self) -> Vec<usize> {
-        let mut out = vec![];
+        let mut out = Vec::with_capacity(self.members.len().max(self.expected_robots));
+        let mut taken = vec![];
         for a in self.bidding() {
             if a.phase == Phase::ElectLeader {
                 match self.members.is_empty() {
@@ -184,7 +185,7 @@ impl Formation {
                 continue;
             }
             // A mask, not a sorted list to search: this runs every step of an open round.
-            let mut taken = vec![];
+            taken.clear();
             a.mark_robots_with_fps(&mut taken);
             let free = |m: &&usize| !taken.get(**m).copied().unwrap_or(false);
             out.extend(self.members.iter().filter(free));

@@ -79,6 +79,10 @@ impl Answers {
     /// robot's in the order given). All at once: an election step decodes some 250 passes,
     /// naming 4,900 robots in all, and putting each in its place as it came moved 750 KB.
     pub fn add_passes<'a>(&mut self, passes: impl IntoIterator<Item = (usize, &'a [u16])>) {
+        let passes: Vec<(usize, &[u16])> = passes.into_iter().collect();
+        self.passes.reserve(passes.len());
+        self.pass_neighbours
+            .reserve(passes.iter().map(|p| p.1.len()).sum());
         for (robot, names) in passes {
             let start = self.pass_neighbours.len();
             self.pass_neighbours.extend_from_slice(names);
