@@ -244,8 +244,8 @@ impl Assignment {
                 self.mark_robots_with_fps(&mut taken);
                 let open = self.open_fps();
                 // The bids for open FPs, by FP and otherwise in the order heard: looking
-                // through every bid for each open FP was 40,000 instructions a round at 256
-                // robots.
+                // through every bid for each open FP made a round's resolve at 256 robots
+                // twice as dear (20,000 instructions, callgrind).
                 let mut is_open = vec![false; self.shape.len()];
                 open.iter().for_each(|&fp| is_open[fp] = true);
                 let mut heard: Vec<(usize, usize, f64)> = bids
