@@ -139,7 +139,8 @@ impl Agent {
             min,
             cfg.round_timeout_steps,
         )
-        .expecting(cfg.robots);
+        .expecting(cfg.robots)
+        .taking_turns(cfg.round_turns, cfg.round_turn);
         let joining = cfg.robot >= cfg.robots;
         Self {
             cfg,

@@ -5,6 +5,14 @@ use shared_types::params::Params;
 use shared_types::scenario::{Mode, Scenario};
 use shared_types::shape::ShapeKind;
 
+/// Robots that close rounds at the same step in realtime: all of them up to
+/// [`ROUND_TURNS_BEYOND`], beyond it at most this many (see [`AgentConfig::round_turns`]).
+pub const ROUND_GROUP: usize = 64;
+/// Up to this many robots every agent closes rounds at every step in realtime: 128 agents
+/// at 50 Hz missed no deadline with or without turns (an 8 s run each), and 2 turns made
+/// their election take 1.34 s instead of 0.66 s.
+pub const ROUND_TURNS_BEYOND: usize = 128;
+
 /// The agent's fixed configuration, taken from the scenario.
 #[derive(Clone, Debug)]
 pub struct AgentConfig {
@@ -34,6 +42,18 @@ pub struct AgentConfig {
     /// silent ([`AgentConfig::silence_limit_steps`]: one that lags that far is taken for
     /// failed anyway), so that an agent the machine keeps waiting does not miss the round.
     pub round_timeout_steps: u64,
+    /// In realtime beyond [`ROUND_TURNS_BEYOND`] robots, agents take turns to close rounds:
+    /// agent i only at the steps `k` with `k % round_turns == round_turn` (i % round_turns),
+    /// so that at each step only one turn's agents (at most [`ROUND_GROUP`]) take in a round's
+    /// answers. 1 (every step) in lockstep and up to 128 robots; 4 at 256 robots. A round
+    /// then takes `round_turns` steps: a 256-robot election 3.9 s instead of 1.0 s at 50 Hz.
+    /// Why: at 256 robots an election step cost the agents 2.0-2.6 times a step after it
+    /// (1.2-1.4 CPUs against 0.5-0.6, at 25 Hz), more than two CPUs have at 50 Hz; taking in
+    /// a round's 40 answers from 256 publishers was most of it (1.5 us an answer, 0.15 us a
+    /// look at a publisher).
+    pub round_turns: u64,
+    /// This agent's turn, `0..round_turns`.
+    pub round_turn: u64,
     /// Angle between laser beams, rad: the step of the escape search.
     pub beam_resolution_rad: f64,
     /// A member whose flags have not been heard for this many steps has failed: 25 (0.5 s at
@@ -64,6 +84,12 @@ impl AgentConfig {
                 ((s.step_deadline_s / s.dt_s).ceil() as u64).max(heartbeat_loss_steps)
             }
         };
+        let round_turns = match s.mode {
+            Mode::Realtime if s.capacity() > ROUND_TURNS_BEYOND => {
+                s.capacity().div_ceil(ROUND_GROUP) as u64
+            }
+            _ => 1,
+        };
         Self {
             robot,
             robots: s.robot_count(),
@@ -83,6 +109,8 @@ impl AgentConfig {
                 Mode::Lockstep => 1,
                 Mode::Realtime => silence_limit_steps,
             },
+            round_turns,
+            round_turn: robot as u64 % round_turns,
             heartbeat_loss_steps,
             silence_limit_steps,
         }

@@ -375,6 +375,19 @@ impl Formation {
         self
     }
 
+    /// Closes rounds only at the steps of turn `turn` of `turns` (see
+    /// [`crate::config::AgentConfig::round_turns`]).
+    pub fn taking_turns(mut self, turns: u64, turn: u64) -> Self {
+        self.rounds = self.rounds.taking_turns(turns, turn);
+        self
+    }
+
+    /// Whether this agent may close a round at step `step`: only then does it need the
+    /// answers heard.
+    pub fn is_round_turn(&self, step: u64) -> bool {
+        self.rounds.is_turn(step)
+    }
+
     fn maybe_evaluate(&mut self, heard: Heard) {
         let Some(fl) = self.current.leader() else {
             return;

@@ -115,6 +115,9 @@ pub struct Rounds {
     open: Option<(u32, u64)>,
     /// Steps a round waits for answers at most (at least 1).
     timeout_steps: u64,
+    /// The steps at which this agent may close a round: those `k` with
+    /// `k % turn.0 == turn.1` (every step with one turn).
+    turn: (u64, u64),
 }
 
 impl Rounds {
@@ -123,7 +126,21 @@ impl Rounds {
             next: 0,
             open: None,
             timeout_steps: timeout_steps.max(1),
+            turn: (1, 0),
         }
+    }
+
+    /// These rounds, closed only at the steps of turn `turn` of `turns` (see
+    /// [`crate::config::AgentConfig::round_turns`]).
+    pub fn taking_turns(mut self, turns: u64, turn: u64) -> Self {
+        let turns = turns.max(1);
+        self.turn = (turns, turn % turns);
+        self
+    }
+
+    /// Whether step `step` is one at which this agent may close a round.
+    pub fn is_turn(&self, step: u64) -> bool {
+        step % self.turn.0 == self.turn.1
     }
 
     /// A new epoch: no round open, numbers from 0 again.
@@ -163,10 +180,12 @@ impl Rounds {
     }
 
     /// Whether the open round closes at `step`: it has waited its longest, or (from the step
-    /// after it opened) `all_answered` says every answer is in. False with no round open.
+    /// after it opened) `all_answered` says every answer is in. False with no round open, and
+    /// at a step not of this agent's turn (`all_answered` is not asked then).
     pub fn due(&self, step: u64, all_answered: impl FnOnce() -> bool) -> bool {
         match self.open {
             None => false,
+            Some(_) if !self.is_turn(step) => false,
             Some((_, opened)) if step >= opened + self.timeout_steps => true,
             Some((_, opened)) => step > opened && all_answered(),
         }
@@ -208,6 +227,35 @@ mod tests {
         l.open(3);
         assert!(!l.due(3, || false));
         assert!(l.due(4, || false));
+    }
+
+    #[test]
+    fn taking_turns_a_round_closes_only_at_the_steps_of_its_turn() {
+        // Turn 1 of 4: steps 1, 5, 9, ...
+        let mut r = Rounds::new(40).taking_turns(4, 1);
+        assert!((0..12).filter(|&k| r.is_turn(k)).eq([1, 5, 9]));
+        r.open(1);
+        let mut asked = 0;
+        for k in 2..5 {
+            assert!(!r.due(k, || {
+                asked += 1;
+                true
+            }));
+        }
+        assert_eq!(
+            asked, 0,
+            "every answer in, but not its turn: not even asked"
+        );
+        assert!(r.due(5, || true));
+        // Its timeout, too, is seen at a step of its turn: opened at step 2 (a round may open
+        // at any step: a rebuild heard), it times out at 42, and closes at 45.
+        let mut t = Rounds::new(40).taking_turns(4, 1);
+        t.open(2);
+        assert!(!t.due(41, || false) && !t.due(42, || false) && t.due(45, || false));
+        // One turn: every step, as without.
+        let one = Rounds::new(40).taking_turns(1, 0);
+        assert!((0..5).all(|k| one.is_turn(k)));
+        assert_eq!(Rounds::new(40).taking_turns(0, 3), Rounds::new(40));
     }
 
     #[test]

@@ -317,7 +317,7 @@ proptest! {
         delays in proptest::collection::vec(0u64..10, 7 * 7 * 200),
         skips in proptest::collection::vec(proptest::bool::weighted(0.3), 7 * 200),
     ) {
-        assign_late(&realtime_lattice(7), &delays, &skips)?;
+        assign_late(&realtime_lattice(7), &delays, &skips, 1)?;
     }
 
     /// The same along a line of 10, where the robots beyond R_scan (1 m) of the front pass:
@@ -327,20 +327,57 @@ proptest! {
         delays in proptest::collection::vec(0u64..10, 10 * 10 * 400),
         skips in proptest::collection::vec(proptest::bool::weighted(0.3), 10 * 400),
     ) {
-        let sent = assign_late(&realtime_shape(ShapeKind::Line, 10), &delays, &skips)?;
+        let sent = assign_late(&realtime_shape(ShapeKind::Line, 10), &delays, &skips, 1)?;
         prop_assert!(sent.iter().any(|b| b.pass_rounds > 1), "no pass was sent");
     }
+
+    /// The same with the agents taking turns to close rounds (as beyond 128 robots in
+    /// realtime): each resolves a round at a step of its own turn, with the same answers.
+    #[test]
+    fn rounds_closed_in_turns_do_not_split_the_assignment(
+        delays in proptest::collection::vec(0u64..10, 10 * 10 * 400),
+        skips in proptest::collection::vec(proptest::bool::weighted(0.3), 10 * 400),
+        turns in 2u64..5,
+    ) {
+        assign_late(&realtime_shape(ShapeKind::Line, 10), &delays, &skips, turns)?;
+    }
+}
+
+#[test]
+fn beyond_128_robots_in_realtime_agents_take_turns_to_close_rounds() {
+    let turns = |s: &Scenario, i| {
+        let c = AgentConfig::from_scenario(s, i);
+        (c.round_turns, c.round_turn)
+    };
+    assert_eq!(turns(&scenario(), 2), (1, 0), "lockstep");
+    assert_eq!(turns(&realtime_lattice(128), 127), (1, 0));
+    assert_eq!(turns(&realtime_lattice(129), 4), (3, 1));
+    let s = realtime_lattice(256);
+    assert_eq!(turns(&s, 0), (4, 0));
+    assert_eq!(turns(&s, 255), (4, 3));
+    // A quarter of the agents at each step.
+    let at = |t| (0..256).filter(|&i| turns(&s, i).1 == t).count();
+    assert!((0..4).all(|t| at(t) == 64));
 }
 
 /// Runs the agents of `s` in realtime, each answer reaching agent j `1 + delays[..]` steps
 /// after it was sent, agent i skipping the steps `skips` says (as many steps as `skips` has
-/// for each robot); checks that every agent then holds the same complete assignment, one
-/// robot to each FP. Returns every answer sent.
-fn assign_late(s: &Scenario, delays: &[u64], skips: &[bool]) -> Result<Vec<Bids>, TestCaseError> {
+/// for each robot), agent i closing rounds at turn i % `turns`; checks that every agent then
+/// holds the same complete assignment, one robot to each FP. Returns every answer sent.
+fn assign_late(
+    s: &Scenario,
+    delays: &[u64],
+    skips: &[bool],
+    turns: u64,
+) -> Result<Vec<Bids>, TestCaseError> {
     let n = s.robots.len();
     let steps = skips.len() / n;
     let mut agents: Vec<Agent> = (0..n)
-        .map(|i| Agent::new(AgentConfig::from_scenario(s, i)))
+        .map(|i| {
+            let mut c = AgentConfig::from_scenario(s, i);
+            (c.round_turns, c.round_turn) = (turns, i as u64 % turns);
+            Agent::new(c)
+        })
         .collect();
     let markers: Vec<Option<Pose>> = s.robots.iter().map(|r| Some(r.pose())).collect();
     // Everything sent: (step it arrives at agent i, for i), the message.
