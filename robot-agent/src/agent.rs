@@ -607,6 +607,19 @@ impl Agent {
                 _ => {}
             }
         }
+        // In realtime the bid for the FL is also a pass for the rounds after the election:
+        // until a robot it sees has an FP this robot will have nothing to bid. Sent in the
+        // next round instead, the 255 passes of a 256-robot election, each taken in by every
+        // agent, made its most expensive steps. (Not after the FL failed in a small formation,
+        // where the rounds after the election are global and take no passes.)
+        let elects_fl = self
+            .formation
+            .bidding()
+            .iter()
+            .all(|a| a.phase == Phase::ElectLeader && !a.global);
+        if elects_fl && out.count > 0 && self.cfg.rounds_wait_for_answers() {
+            out.set_pass(PASS_ROUNDS, seen.iter().map(|s| s.robot as u16));
+        }
         if out.count > 0 || !self.cfg.rounds_wait_for_answers() {
             return (out.count > 0).then_some(out);
         }
@@ -1001,9 +1014,9 @@ fn decode_answers(msgs: &[Bids], id: RoundId) -> Answers {
     out.from.reserve(answers.len());
     out.bids
         .reserve(answers.iter().map(|m| m.entries().len()).sum());
-    let passes = msgs.iter().filter(|m| {
-        m.epoch == id.epoch && m.count == 0 && m.round < id.round && id.round <= m.last_round()
-    });
+    let passes = msgs
+        .iter()
+        .filter(|m| m.epoch == id.epoch && m.round < id.round && id.round <= m.last_round());
     out.add_passes(passes.map(|m| (m.robot as usize, m.neighbours())));
     for m in answers {
         out.from.push(m.robot as usize);

@@ -101,6 +101,39 @@ fn every_agent_reaches_the_same_assignment_without_a_coordinator() {
 }
 
 #[test]
+fn in_realtime_a_bid_for_the_fl_is_also_a_pass_for_the_rounds_after() {
+    let s = scenario();
+    let mut a = Agent::new(AgentConfig::from_scenario(&s, 2));
+    a.formation.open_round_for_test(0);
+    a.own = Some(Pose::new(-0.312, -0.18, 0.0));
+    let seen = [Sighting {
+        robot: 0,
+        rel_m: DVec2::new(0.0, 0.36),
+    }];
+    // Lockstep: the bid alone.
+    let b = a.make_bids(&scan(), &seen).unwrap();
+    assert_eq!((b.count, b.entries()[0].fp, b.pass_rounds), (1, 0, 0));
+    // Realtime: the bid, and a pass naming robot 0.
+    a.cfg.round_timeout_steps = 250;
+    let b = a.make_bids(&scan(), &seen).unwrap();
+    assert_eq!((b.count, b.entries()[0].fp), (1, 0));
+    assert_eq!((b.pass_rounds, b.neighbours()), (PASS_ROUNDS, &[0u16][..]));
+    // It stands for the next round (the FL elected: robot 1) while robot 0 has no FP: the
+    // agents count robot 2 as answered.
+    let id = RoundId { epoch: 0, round: 1 };
+    let answers = decode_answers(&[b], id);
+    assert!(answers.from.is_empty() && answers.bids.is_empty());
+    let mut has_fp = vec![false, true, false];
+    assert!(answers.passed(2, &has_fp));
+    has_fp[0] = true;
+    assert!(!answers.passed(2, &has_fp), "robot 0 has an FP");
+    // After the FL failed in a small formation the rounds after the election are global and
+    // take no pass: the bid alone.
+    a.formation.current.global = true;
+    assert_eq!(a.make_bids(&scan(), &seen).unwrap().pass_rounds, 0);
+}
+
+#[test]
 fn a_bid_counts_only_the_leaders_in_sight() {
     let s = scenario();
     let mut a = Agent::new(AgentConfig::from_scenario(&s, 2));

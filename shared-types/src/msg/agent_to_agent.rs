@@ -26,7 +26,8 @@ pub const MAX_PASS_NEIGHBOURS: usize = 48;
 ///
 /// An answer without a bid can be a pass: it also stands for the `pass_rounds - 1` rounds
 /// after `round`, as long as none of the robots it names (`neighbours`: those its robot sees)
-/// has an FP in an assignment that takes bids. A robot bids only for FPs whose LLs it sees,
+/// has an FP in an assignment that takes bids. So can a bid for the FL in the election (in
+/// realtime): a pass for the rounds after it. A robot bids only for FPs whose LLs it sees,
 /// and LLs are robots with FPs: until one of those it sees has one, it has nothing to bid and
 /// sends nothing. Every agent tells from the same assignments whether a pass still holds.
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
