@@ -1,8 +1,10 @@
 //! The robot-agent process: owns the iceoryx2 ports, turns messages into the core's
 //! [`Inputs`], and sends what [`Agent::step`] returns.
 //!
-//! It waits on its `robot/<i>/wake` event (notified by world-sim with each scan and, in
-//! lockstep, by the tracker with a frame that came late), never by sleeping. In lockstep the
+//! It waits on its `robot/<i>/wake` event (notified by world-sim with each scan and by the
+//! tracker with a frame that came late: in lockstep, or at step 0), never by sleeping. In
+//! realtime the agent steps on its scan with the tracker's newest delivery, but waits for the
+//! first (see [`delivery_for_step`]). In lockstep the
 //! step for scan k uses the tracker's delivery of step k-1 (step 0: of step 0), which the
 //! tracker produces while the agents work on step k-1, so the tracker stays off the critical
 //! path and the inputs of every step are fixed: the run is deterministic.
@@ -183,18 +185,9 @@ pub fn run(args: &ChildArgs) -> Result<(), OpenError> {
                 }
             }
         }
-        // The tracker's delivery this step uses: exactly step k-1 in lockstep, else the newest.
-        let frame = if lockstep {
-            let want = k.saturating_sub(1);
-            match markers.iter().rev().find(|m| m.step == want) {
-                Some(m) => Some(m),
-                None if markers.back().is_some_and(|m| m.step > want) => None,
-                // An agent started during the run (a robot added) missed that delivery.
-                None if last_step.is_none() && k > 0 => None,
-                None => continue, // not delivered yet: wait for the tracker's wake-up
-            }
-        } else {
-            markers.iter().rev().find(|m| m.step <= k)
+        let Delivery::Use(frame) = delivery_for_step(&markers, k, lockstep, last_step.is_none())
+        else {
+            continue; // not delivered yet: wait for the tracker's wake-up
         };
         let marker_poses = frame.map_or(&[][..], |f| &f.poses[..]);
         // Answers to rounds this agent has closed are of no use, unless a pass that may stand
@@ -263,6 +256,43 @@ fn flag_steps_due(last: Option<u64>, k: u64, turns: u64) -> std::ops::Range<u64>
     from..k.max(1)
 }
 
+/// Which of the tracker's deliveries a step uses.
+pub enum Delivery<'a> {
+    /// This one (none: the step goes on without markers).
+    Use(Option<&'a Frame>),
+    /// The one it needs is yet to come: wait for the tracker's wake-up.
+    Wait,
+}
+
+/// The tracker's delivery step `k` uses, of those kept (oldest first); `first`: this agent's
+/// first step. In lockstep exactly the delivery of step k - 1 (step 0: of step 0), which makes
+/// every step's inputs fixed. In realtime the newest, but the run's first step, which
+/// world-sim waits for, waits for the tracker's first delivery: without it the robot would
+/// not know where it is and would answer the leader's election without a bid, and the
+/// election would wait a round for it (at 256 robots 256 more answers, each taken in by
+/// every agent).
+pub fn delivery_for_step(
+    frames: &VecDeque<Frame>,
+    k: u64,
+    lockstep: bool,
+    first: bool,
+) -> Delivery<'_> {
+    if !lockstep {
+        return match frames.iter().rev().find(|m| m.step <= k) {
+            None if first && world_waits_for_commands(false, k) => Delivery::Wait,
+            m => Delivery::Use(m),
+        };
+    }
+    let want = k.saturating_sub(1);
+    match frames.iter().rev().find(|m| m.step == want) {
+        Some(m) => Delivery::Use(Some(m)),
+        None if frames.back().is_some_and(|m| m.step > want) => Delivery::Use(None),
+        // An agent started during the run (a robot added) missed that delivery.
+        None if first && k > 0 => Delivery::Use(None),
+        None => Delivery::Wait,
+    }
+}
+
 /// One tracker delivery as the agent keeps it: its step and the poses it gave.
 #[derive(Default)]
 pub struct Frame {
@@ -287,7 +317,68 @@ impl Frame {
 
 #[cfg(test)]
 mod tests {
-    use super::{flag_steps_due, flag_window_steps};
+    use super::{delivery_for_step, flag_steps_due, flag_window_steps, Delivery, Frame};
+    use std::collections::VecDeque;
+
+    fn frames(steps: &[u64]) -> VecDeque<Frame> {
+        let frame = |&step: &u64| Frame {
+            step,
+            poses: vec![],
+        };
+        steps.iter().map(frame).collect()
+    }
+
+    fn used(d: Delivery) -> Option<Option<u64>> {
+        match d {
+            Delivery::Use(f) => Some(f.map(|f| f.step)),
+            Delivery::Wait => None,
+        }
+    }
+
+    #[test]
+    fn lockstep_uses_the_delivery_of_the_step_before_and_waits_for_it() {
+        let f = frames(&[3, 4]);
+        assert_eq!(used(delivery_for_step(&f, 5, true, false)), Some(Some(4)));
+        assert_eq!(used(delivery_for_step(&f, 6, true, false)), None);
+        // Step 0 uses the delivery of step 0.
+        assert_eq!(
+            used(delivery_for_step(&frames(&[0]), 0, true, true)),
+            Some(Some(0))
+        );
+        assert_eq!(used(delivery_for_step(&frames(&[]), 0, true, true)), None);
+        // Gone by (only later ones kept), or missed by an agent added during the run.
+        assert_eq!(
+            used(delivery_for_step(&frames(&[7]), 5, true, false)),
+            Some(None)
+        );
+        assert_eq!(
+            used(delivery_for_step(&frames(&[]), 500, true, true)),
+            Some(None)
+        );
+    }
+
+    #[test]
+    fn realtime_uses_the_newest_and_waits_only_for_the_first_at_the_warm_up() {
+        let f = frames(&[3, 5, 9]);
+        assert_eq!(used(delivery_for_step(&f, 7, false, false)), Some(Some(5)));
+        assert_eq!(used(delivery_for_step(&f, 2, false, false)), Some(None));
+        // The run's first steps (world-sim waits for them): the tracker's first delivery.
+        assert_eq!(used(delivery_for_step(&frames(&[]), 0, false, true)), None);
+        assert_eq!(used(delivery_for_step(&frames(&[]), 1, false, true)), None);
+        assert_eq!(
+            used(delivery_for_step(&frames(&[0]), 0, false, true)),
+            Some(Some(0))
+        );
+        // Past the warm-up (an agent added during the run), or once stepping: never.
+        assert_eq!(
+            used(delivery_for_step(&frames(&[]), 2, false, true)),
+            Some(None)
+        );
+        assert_eq!(
+            used(delivery_for_step(&frames(&[]), 1, false, false)),
+            Some(None)
+        );
+    }
 
     #[test]
     fn a_robots_flags_are_heard_for_two_of_its_turns_and_at_least_16_steps() {

@@ -115,10 +115,13 @@ pub struct Agent {
     passes: Vec<Bids>,
 }
 
-/// Rounds a pass stands for at most: it ends earlier once a robot its sender saw has an
-/// FP. A robot that moves (after a rebuild) may come in sight of an LL before that; it waits
-/// these rounds to bid.
-const PASS_ROUNDS: u16 = 16;
+/// Rounds a pass of robot `robot` stands for at most: it ends earlier once a robot its sender
+/// saw has an FP. A robot that moves (after a rebuild) may come in sight of an LL before
+/// that; it waits these rounds to bid. 12 to 19 by robot, so that passes sent in one round
+/// (at 256 robots some 250 with the bids for the FL) are not all renewed in one round.
+fn pass_rounds(robot: usize) -> u16 {
+    12 + (robot % 8) as u16
+}
 
 /// A member left without a FP by a rebuild waits this long (3 s) for one before it goes on
 /// where its FP was: the FP it will get is usually near, but one hidden behind the failed
@@ -618,7 +621,7 @@ impl Agent {
             .iter()
             .all(|a| a.phase == Phase::ElectLeader && !a.global);
         if elects_fl && out.count > 0 && self.cfg.rounds_wait_for_answers() {
-            out.set_pass(PASS_ROUNDS, seen.iter().map(|s| s.robot as u16));
+            out.set_pass(pass_rounds(me), seen.iter().map(|s| s.robot as u16));
         }
         if out.count > 0 || !self.cfg.rounds_wait_for_answers() {
             return (out.count > 0).then_some(out);
@@ -629,7 +632,7 @@ impl Agent {
             .iter()
             .all(|s| !has_fp.get(s.robot).copied().unwrap_or(false));
         if passes && sees_no_fp {
-            out.set_pass(PASS_ROUNDS, seen.iter().map(|s| s.robot as u16));
+            out.set_pass(pass_rounds(me), seen.iter().map(|s| s.robot as u16));
         }
         Some(out)
     }

@@ -66,9 +66,9 @@ pub fn run(args: &ChildArgs) -> Result<(), OpenError> {
             // is out, which comes after the truth of step k. If that truth is not here yet, no
             // agent can be waiting for these markers: they will be there when it looks, and
             // waking every agent for them would only take the cores from the step. In realtime
-            // an agent steps on its scan with the newest markers there are: it never waits
-            // for them.
-            let late = lockstep && (t.step == 0 || truth.has_samples().unwrap_or(true));
+            // an agent steps on its scan with the newest markers there are, and waits only
+            // for those of the first step (a warm-up step, which world-sim waits for).
+            let late = t.step == 0 || (lockstep && truth.has_samples().unwrap_or(true));
             if late {
                 for w in wakes.iter().take(n) {
                     let _ = w.notify();

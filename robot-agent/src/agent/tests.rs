@@ -117,7 +117,7 @@ fn in_realtime_a_bid_for_the_fl_is_also_a_pass_for_the_rounds_after() {
     a.cfg.round_timeout_steps = 250;
     let b = a.make_bids(&scan(), &seen).unwrap();
     assert_eq!((b.count, b.entries()[0].fp), (1, 0));
-    assert_eq!((b.pass_rounds, b.neighbours()), (PASS_ROUNDS, &[0u16][..]));
+    assert_eq!((b.pass_rounds, b.neighbours()), (14, &[0u16][..]));
     // It stands for the next round (the FL elected: robot 1) while robot 0 has no FP: the
     // agents count robot 2 as answered.
     let id = RoundId { epoch: 0, round: 1 };
@@ -195,7 +195,7 @@ fn a_bid_counts_only_the_leaders_in_sight() {
     a.cfg.round_timeout_steps = 250;
     let b = a.make_bids(&scan(), &[]).unwrap();
     assert_eq!((b.count, b.epoch, b.round, b.robot), (0, 0, 0, 2));
-    assert_eq!((b.pass_rounds, b.neighbours()), (PASS_ROUNDS, &[][..]));
+    assert_eq!((b.pass_rounds, b.neighbours()), (14, &[][..]));
     let nobody = [Sighting {
         robot: 3,
         rel_m: DVec2::new(0.5, 0.0),
@@ -203,7 +203,7 @@ fn a_bid_counts_only_the_leaders_in_sight() {
     let b = a.make_bids(&scan(), &nobody).unwrap();
     assert_eq!(
         (b.count, b.pass_rounds, b.neighbours()),
-        (0, 16, &[3u16][..])
+        (0, 14, &[3u16][..])
     );
     // While it holds, the robot sends nothing, even with its LLs in sight; once a robot it
     // named has an FP it answers again.
@@ -551,4 +551,12 @@ fn in_realtime_a_silent_member_has_failed_once_its_agent_is_gone_or_after_the_de
         25
     );
     assert_eq!(rebuild_asked_at(&lockstep, None, 100), Some(31));
+}
+
+#[test]
+fn passes_sent_in_one_round_end_over_eight_rounds() {
+    // Robots 0 to 7 stand 12 to 19 rounds, and so on for every eight robots.
+    let rounds: Vec<u16> = (0..8).map(pass_rounds).collect();
+    assert_eq!(rounds, [12, 13, 14, 15, 16, 17, 18, 19]);
+    assert_eq!((pass_rounds(8), pass_rounds(255)), (12, 19));
 }
