@@ -361,7 +361,19 @@ proptest! {
         skips in proptest::collection::vec(proptest::bool::weighted(0.3), 10 * 400),
     ) {
         let sent = assign_late(&realtime_shape(ShapeKind::Line, 10), &delays, &skips, 1)?;
-        prop_assert!(sent.iter().any(|b| b.pass_rounds > 1), "no pass was sent");
+        // Round 1 (FP 1, after the FL's election) closed without the answers of the robots
+        // out of the FL's sight: their passes, sent with their bids for the FL, stood in.
+        let mut round_1: Vec<u16> = sent
+            .iter()
+            .filter(|b| (b.epoch, b.round) == (0, 1))
+            .map(|b| b.robot)
+            .collect();
+        round_1.sort_unstable();
+        round_1.dedup();
+        prop_assert!(
+            !round_1.is_empty() && round_1.len() < 9,
+            "robots answering round 1: {round_1:?}"
+        );
     }
 
     /// The same with the agents taking turns to close rounds (as beyond 128 robots in
