@@ -572,3 +572,24 @@ fn passes_sent_in_one_round_end_over_eight_rounds() {
     assert_eq!(rounds, [12, 13, 14, 15, 16, 17, 18, 19]);
     assert_eq!((pass_rounds(8), pass_rounds(255)), (12, 19));
 }
+
+#[test]
+fn every_robot_is_heard_again_within_the_heartbeat() {
+    // A robot's flags come every `flag_turns` steps and are heard a step later at the latest
+    // in lockstep: a heartbeat shorter than that takes every robot for failed in turn.
+    for n in [3, 64, 65, 128, 256] {
+        for mode in [
+            shared_types::scenario::Mode::Lockstep,
+            shared_types::scenario::Mode::Realtime,
+        ] {
+            let mut s = realtime_lattice(n);
+            s.mode = mode;
+            let heartbeat = AgentConfig::from_scenario(&s, 0).heartbeat_loss_steps;
+            let turns = shared_types::services::Run::new("t", s.capacity()).flag_turns() as u64;
+            assert!(
+                turns < heartbeat,
+                "{n} robots, {mode:?}: flags every {turns} steps, heartbeat {heartbeat}"
+            );
+        }
+    }
+}
