@@ -3,6 +3,7 @@
 use glam::DVec2;
 use shared_types::params::Params;
 use shared_types::scenario::{Mode, Scenario};
+use shared_types::services::Run;
 use shared_types::shape::ShapeKind;
 
 /// Robots that close rounds at the same step in realtime: all of them up to
@@ -57,7 +58,9 @@ pub struct AgentConfig {
     /// Angle between laser beams, rad: the step of the escape search.
     pub beam_resolution_rad: f64,
     /// A member whose flags have not been heard for this many steps has failed: 25 (0.5 s at
-    /// 50 Hz) in lockstep; 40 (0.8 s) in realtime if its agent is known to have ended (see
+    /// 50 Hz) in lockstep, and 2 more than a robot's flags period where that is longer (34 at
+    /// 256 robots, whose flags come every 32 steps); 40 (0.8 s) in realtime if its agent is
+    /// known to have ended (see
     /// `silence_limit_steps`). Either way within the 1 s a rebuild must start by after a
     /// robot's agent is killed (at 256 agents in realtime, 5 s: see `silence_limit_steps`).
     pub heartbeat_loss_steps: u64,
@@ -74,10 +77,14 @@ pub struct AgentConfig {
 
 impl AgentConfig {
     pub fn from_scenario(s: &Scenario, robot: usize) -> Self {
+        // A robot's flags come every `flag_turns` steps (32 at 256 robots) and are heard a step
+        // later: a shorter heartbeat would take every robot for failed in turn.
+        let flag_turns = Run::new("", s.capacity()).flag_turns() as u64;
         let heartbeat_loss_steps = match s.mode {
             Mode::Lockstep => 25,
             Mode::Realtime => 40,
-        };
+        }
+        .max(flag_turns + 2);
         let silence_limit_steps = match s.mode {
             Mode::Lockstep => heartbeat_loss_steps,
             Mode::Realtime => {

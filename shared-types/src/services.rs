@@ -28,8 +28,13 @@ const OBSERVERS: usize = 3;
 const NON_AGENTS: usize = 4;
 /// Steps the launcher may fall behind world-sim before world-sim waits for it.
 pub const TRUTH_BUFFER: usize = 64;
-/// Most agents sending flags at one step, beyond 64 agents (see [`Run::flag_turns`]).
+/// Most agents sending flags at one step, from 65 to [`FLAG_GROUP_SMALLER_BEYOND`] agents
+/// (see [`Run::flag_turns`]).
 pub const FLAG_GROUP: usize = 16;
+/// Beyond this many agents groups of [`FLAG_GROUP_BEYOND`] send flags at a step.
+pub const FLAG_GROUP_SMALLER_BEYOND: usize = 128;
+/// Most agents sending flags at one step beyond [`FLAG_GROUP_SMALLER_BEYOND`] agents.
+pub const FLAG_GROUP_BEYOND: usize = 8;
 /// Most agents on one flags service (see [`Run::flags`]): two turns' at 256 agents.
 pub const FLAG_SERVICE_SIZE: usize = 32;
 /// Most agents on one bids service (see [`Run::bids`]).
@@ -311,19 +316,24 @@ impl Run {
     }
 
     /// Steps between an agent's flags: 1 up to 64 agents; beyond, groups of at most
-    /// [`FLAG_GROUP`] take turns (16 turns at 256 agents). Every agent takes in every other's
+    /// [`FLAG_GROUP`] take turns (8 turns at 128 agents), beyond 128 agents groups of
+    /// [`FLAG_GROUP_BEYOND`] (32 turns at 256). Every agent takes in every other's
     /// flags, and iceoryx2's receive looks through a service's publishers from the first for
     /// each sample: draining P flags costs about P^2 / 2 looks (0.4 us a flag at 64 agents,
     /// 1.2 us at 256). Taking them all every step at 256 agents was 0.3 ms an agent-step,
     /// more than two cores have in a 20 ms step. Turns of 16 instead of 32 at 256 agents
     /// halve each step's flags, sent (to 257 subscribers each) and taken in: in realtime at
     /// 50 Hz, 1,828-3,526 missed deadlines in 20 s against 2,268-5,696 (four runs each, in
-    /// turn), 8-974 of them after the assignment against 427-2,871.
+    /// turn), 8-974 of them after the assignment against 427-2,871. Beyond 128 agents groups
+    /// of 8 (32 turns at 256) halve them again: six pairs of 8 s runs at 256 agents missed
+    /// 76-1,192 against 217-1,851, and the agents' user CPU after the election at 25 Hz was
+    /// 0.51 against 0.55-0.63. A robot's flags then come every 32 steps (0.64 s), so the
+    /// heartbeat is sized from the turns (`AgentConfig::heartbeat_loss_steps`).
     pub fn flag_turns(&self) -> usize {
-        if self.agents <= 64 {
-            1
-        } else {
-            self.agents.div_ceil(FLAG_GROUP)
+        match self.agents {
+            0..=64 => 1,
+            n if n <= FLAG_GROUP_SMALLER_BEYOND => n.div_ceil(FLAG_GROUP),
+            n => n.div_ceil(FLAG_GROUP_BEYOND),
         }
     }
 
@@ -486,16 +496,22 @@ mod tests {
         assert_eq!(Run::new("t", 3).flag_turns(), 1);
         assert_eq!(Run::new("t", 64).flag_turns(), 1);
         assert_eq!(Run::new("t", 65).flag_turns(), 5);
+        let run = Run::new("t", 128);
+        assert_eq!(run.flag_turns(), 8);
+        // Robot 1 sends at steps 7, 15, 23 (turn 7); robot 8 at 0, 8, 16.
+        assert_eq!((run.flag_turn_of(1), run.flag_turn_of(8)), (7, 0));
+        // Beyond 128 agents groups of 8: 17 turns at 129, 32 at 256.
+        assert_eq!(Run::new("t", 129).flag_turns(), 17);
         let run = Run::new("t", 256);
-        assert_eq!(run.flag_turns(), 16);
-        // Robot 1 sends at steps 15, 31, 47 (turn 15); robot 16 at 0, 16, 32.
-        assert_eq!(run.flag_turn_of(1), 15);
-        assert_eq!(run.flag_turn_of(16), 0);
-        assert_eq!(run.flag_turn_of(6), 10);
-        // Each turn has a sixteenth of the robots.
-        for t in 0..16 {
+        assert_eq!(run.flag_turns(), 32);
+        // Robot 1 sends at steps 31, 63, 95 (turn 31); robot 32 at 0, 32, 64.
+        assert_eq!(run.flag_turn_of(1), 31);
+        assert_eq!(run.flag_turn_of(32), 0);
+        assert_eq!(run.flag_turn_of(6), 26);
+        // Each turn has a thirty-second of the robots.
+        for t in 0..32 {
             let n = (0..256).filter(|&r| run.flag_turn_of(r) == t).count();
-            assert_eq!(n, 16);
+            assert_eq!(n, 8);
         }
         // 65 agents: turn 0 has robots 0, 5, .. 60; turn 1 robots 4, 9, .. 64; turn 4 robots
         // 1, 6, .. 61.
@@ -509,7 +525,16 @@ mod tests {
 
     #[test]
     fn a_turns_senders_are_spread_over_services_of_32() {
-        for (agents, services) in [(3, 1), (32, 1), (33, 2), (64, 2), (65, 3), (256, 8)] {
+        for (agents, services) in [
+            (3, 1),
+            (32, 1),
+            (33, 2),
+            (64, 2),
+            (65, 3),
+            (128, 4),
+            (129, 5),
+            (256, 8),
+        ] {
             let run = Run::new("t", agents);
             assert_eq!(run.flag_services(), services, "{agents} agents");
             let mut members = vec![0; services];
@@ -528,18 +553,24 @@ mod tests {
         assert_eq!(run.flag_service_of(31), 0);
         assert_eq!(run.flag_service_of(32), 1);
         assert_eq!(run.flag_service_of(63), 1);
-        // 256 agents: turn 0 is robots 0, 16, 32, .. 240, and turn 1 robots 15, 31, .. 255,
-        // both on service 0, 32 publishers; turn 15 (robots 1, 17, ..) on service 7.
+        // 256 agents: turn 0 is robots 0, 32, 64, .. 224, and turn 1 robots 31, 63, .. 255;
+        // turns 0-3 share service 0, 32 publishers; turn 31 (robots 1, 33, ..) on service 7.
         let run = Run::new("t", 256);
         assert_eq!(run.flag_service_publishers(), 32);
         assert_eq!(run.flag_services_of_turn(0), 0..1);
-        assert_eq!(run.flag_services_of_turn(1), 0..1);
-        assert_eq!(run.flag_services_of_turn(2), 1..2);
+        assert_eq!(run.flag_services_of_turn(3), 0..1);
+        assert_eq!(run.flag_services_of_turn(4), 1..2);
         assert_eq!(run.flag_service_of(0), 0);
-        assert_eq!(run.flag_service_of(240), 0);
+        assert_eq!(run.flag_service_of(224), 0);
         assert_eq!(run.flag_service_of(255), 0);
-        assert_eq!(run.flag_services_of_turn(15), 7..8);
+        assert_eq!(run.flag_services_of_turn(31), 7..8);
         assert_eq!(run.flag_service_of(1), 7);
+        // 128 agents: 8 turns of 16, two a service, 4 services.
+        let run = Run::new("t", 128);
+        assert_eq!(
+            (run.flag_services(), run.flag_service_publishers()),
+            (4, 32)
+        );
         // 65 agents: five turns of 13, two a service, the last alone: 26 publishers at most.
         let run = Run::new("t", 65);
         assert_eq!(run.flag_service_publishers(), 26);

@@ -592,4 +592,12 @@ fn every_robot_is_heard_again_within_the_heartbeat() {
             );
         }
     }
+    // 256 robots in lockstep: flags every 32 steps, the heartbeat 34 (0.68 s), not 25.
+    let mut s = realtime_lattice(256);
+    s.mode = shared_types::scenario::Mode::Lockstep;
+    assert_eq!(AgentConfig::from_scenario(&s, 0).heartbeat_loss_steps, 34);
+    assert_eq!(
+        AgentConfig::from_scenario(&scenario(), 0).heartbeat_loss_steps,
+        25
+    );
 }
