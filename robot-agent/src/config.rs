@@ -60,9 +60,9 @@ pub struct AgentConfig {
     /// A member whose flags have not been heard for this many steps has failed: 25 (0.5 s at
     /// 50 Hz) in lockstep, and 2 more than a robot's flags period where that is longer (34 at
     /// 256 robots, whose flags come every 32 steps); 40 (0.8 s) in realtime if its agent is
-    /// known to have ended (see
-    /// `silence_limit_steps`). Either way within the 1 s a rebuild must start by after a
-    /// robot's agent is killed (at 256 agents in realtime, 5 s: see `silence_limit_steps`).
+    /// known to have ended (see `silence_limit_steps`). Either way within the 1 s a rebuild
+    /// must start by after a robot's agent is killed (at 256 agents in realtime, 5 s: see
+    /// `silence_limit_steps`).
     pub heartbeat_loss_steps: u64,
     /// In realtime, a member silent for `heartbeat_loss_steps` has failed only once its agent
     /// is known to have ended (its flags publisher left, `Inputs::departed`), or once it has
