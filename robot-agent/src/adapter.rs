@@ -91,9 +91,8 @@ pub fn run(args: &ChildArgs) -> Result<(), OpenError> {
     };
 
     let lockstep = scenario.mode == Mode::Lockstep;
-    let cfg = AgentConfig::from_scenario(&scenario, me);
-    let (round_turns, mut last_bids_look) = (cfg.round_turns, None::<u64>);
-    let mut agent = Agent::new(cfg);
+    let mut agent = Agent::new(AgentConfig::from_scenario(&scenario, me));
+    let mut last_bids_look: Option<u64> = None;
     let mut markers: VecDeque<Frame> = VecDeque::with_capacity(MARKER_HISTORY);
     let mut scan: Option<Box<Scan>> = None;
     let mut bids: Vec<Bids> = Vec::new();
@@ -137,13 +136,8 @@ pub fn run(args: &ChildArgs) -> Result<(), OpenError> {
         let Some(s) = scan.as_deref() else { continue };
         let k = s.step;
         // Only at a step where the agent may close the open round (its turn) are the answers
-        // of use: between rounds only an agent ahead sends them (they wait), and a look costs
-        // a look at every agent's connection. An agent that missed its turn (realtime, the
-        // machine behind) looks all the same, so that no publisher's queue (4) fills.
-        let f = agent.formation();
-        if f.round_open()
-            && (f.is_round_turn(k) || last_bids_look.is_none_or(|l| k >= l + round_turns))
-        {
+        // of use, and a look costs a look at every agent's connection.
+        if agent.formation().takes_answers_at(k, last_bids_look) {
             // In whatever order the services give them: the agent orders a round's bids.
             for sub in &bids_subs {
                 while let Ok(Some(b)) = sub.receive() {

@@ -382,10 +382,9 @@ impl Formation {
         self
     }
 
-    /// Whether this agent may close a round at step `step`: only then does it need the
-    /// answers heard.
-    pub fn is_round_turn(&self, step: u64) -> bool {
-        self.rounds.is_turn(step)
+    /// Whether to take in the answers heard at `step` (see [`Rounds::takes_answers_at`]).
+    pub fn takes_answers_at(&self, step: u64, last_look: Option<u64>) -> bool {
+        self.rounds.takes_answers_at(step, last_look)
     }
 
     fn maybe_evaluate(&mut self, heard: Heard) {

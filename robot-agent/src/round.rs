@@ -143,6 +143,16 @@ impl Rounds {
         step % self.turn.0 == self.turn.1
     }
 
+    /// Whether the answers heard are worth taking in at `step`, the last look having been at
+    /// `last_look`: only with a round open (between rounds only an agent ahead sends them)
+    /// and at a step of this agent's turn, or once a whole turn has gone by since the last
+    /// look (an agent that missed its turn, the machine behind), so that no publisher's
+    /// queue fills.
+    pub fn takes_answers_at(&self, step: u64, last_look: Option<u64>) -> bool {
+        self.open.is_some()
+            && (self.is_turn(step) || last_look.is_none_or(|l| step >= l + self.turn.0))
+    }
+
     /// A new epoch: no round open, numbers from 0 again.
     pub fn restart(&mut self) {
         self.next = 0;
@@ -256,6 +266,18 @@ mod tests {
         let one = Rounds::new(40).taking_turns(1, 0);
         assert!((0..5).all(|k| one.is_turn(k)));
         assert_eq!(Rounds::new(40).taking_turns(0, 3), Rounds::new(40));
+    }
+
+    #[test]
+    fn answers_are_taken_in_at_the_turn_or_once_a_turn_went_by() {
+        let mut r = Rounds::new(40).taking_turns(4, 1);
+        assert!(!r.takes_answers_at(1, None), "no round open");
+        r.open(0);
+        assert!(r.takes_answers_at(0, None), "never looked");
+        assert!(r.takes_answers_at(5, Some(1)), "its turn");
+        assert!(!r.takes_answers_at(6, Some(5)) && !r.takes_answers_at(8, Some(5)));
+        // Turn 5 missed (the machine behind): at step 9 anyway, a whole turn after step 5.
+        assert!(r.takes_answers_at(10, Some(5)) && !r.takes_answers_at(10, Some(7)));
     }
 
     #[test]

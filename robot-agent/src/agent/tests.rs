@@ -4,7 +4,8 @@ use super::*;
 use crate::assignment::Phase;
 use glam::DVec2;
 use proptest::prelude::*;
-use shared_types::scenario::{parse, Scenario};
+use shared_types::scenario::{parse, Mode, Scenario};
+use shared_types::services::Run;
 
 const SCENARIO: &str = r#"
 name = "agents"
@@ -523,7 +524,7 @@ fn rebuild_asked_at(s: &Scenario, gone_at: Option<u64>, steps: u64) -> Option<u6
             &[]
         };
         let outs = step_all_with(alive, k, &markers, &mut bids, &mut flags, departed);
-        if s.mode == shared_types::scenario::Mode::Realtime {
+        if s.mode == Mode::Realtime {
             // Past the heartbeat robot 2 is a suspect, for the adapter to look for.
             let expected = if k > 5 + 40 && k <= 5 + 250 {
                 vec![2]
@@ -578,14 +579,11 @@ fn every_robot_is_heard_again_within_the_heartbeat() {
     // A robot's flags come every `flag_turns` steps and are heard a step later at the latest
     // in lockstep: a heartbeat shorter than that takes every robot for failed in turn.
     for n in [3, 64, 65, 128, 256] {
-        for mode in [
-            shared_types::scenario::Mode::Lockstep,
-            shared_types::scenario::Mode::Realtime,
-        ] {
+        for mode in [Mode::Lockstep, Mode::Realtime] {
             let mut s = realtime_lattice(n);
             s.mode = mode;
             let heartbeat = AgentConfig::from_scenario(&s, 0).heartbeat_loss_steps;
-            let turns = shared_types::services::Run::new("t", s.capacity()).flag_turns() as u64;
+            let turns = Run::new("t", s.capacity()).flag_turns() as u64;
             assert!(
                 turns < heartbeat,
                 "{n} robots, {mode:?}: flags every {turns} steps, heartbeat {heartbeat}"
@@ -594,7 +592,7 @@ fn every_robot_is_heard_again_within_the_heartbeat() {
     }
     // 256 robots in lockstep: flags every 32 steps, the heartbeat 34 (0.68 s), not 25.
     let mut s = realtime_lattice(256);
-    s.mode = shared_types::scenario::Mode::Lockstep;
+    s.mode = Mode::Lockstep;
     assert_eq!(AgentConfig::from_scenario(&s, 0).heartbeat_loss_steps, 34);
     assert_eq!(
         AgentConfig::from_scenario(&scenario(), 0).heartbeat_loss_steps,
