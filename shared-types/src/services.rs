@@ -111,11 +111,10 @@ const ROOT_PATH: &[u8] = b"/dev/shm/swarm-iceoryx2/";
 
 /// iceoryx2's configuration with our limits: every process of ours, and the tests, use it.
 pub fn config() -> Config {
+    adopt_global_config();
     let mut config = Config::global_config().clone();
     let default_root = iceoryx2::config::Global::default();
-    if config.global.root_path() == default_root.root_path()
-        && std::fs::metadata("/dev/shm").is_ok_and(|m| m.is_dir() && !m.permissions().readonly())
-    {
+    if config.global.root_path() == default_root.root_path() && shm_usable() {
         if let Ok(p) = Path::new(ROOT_PATH) {
             config.global.set_root_path(&p);
         }
@@ -130,6 +129,66 @@ pub fn config() -> Config {
         .publish_subscribe
         .subscriber_expired_connection_buffer = EXPIRED_CONNECTIONS;
     config
+}
+
+/// Makes our root path iceoryx2's global config, once per process and before anything reads
+/// it, unless a config file of iceoryx2's own is there to be loaded (its root then stands).
+/// iceoryx2 cleans up a dead node whose details are gone (one that died while it was being
+/// created or removed) with the global config rather than the node's: with iceoryx2's default
+/// root it looked for our nodes in `/tmp/iceoryx2/` and left them in our root for good. The
+/// global config can only be set from a file: ours is written to the temporary directory,
+/// loaded and removed.
+fn adopt_global_config() {
+    static ONCE: std::sync::Once = std::sync::Once::new();
+    ONCE.call_once(|| {
+        if iceoryx2_config_files().iter().any(|f| f.exists()) || !shm_usable() {
+            return;
+        }
+        let mut ours = Config::default();
+        let Ok(root) = Path::new(ROOT_PATH) else {
+            return;
+        };
+        ours.global.set_root_path(&root);
+        let Ok(text) = toml::to_string(&ours) else {
+            return;
+        };
+        let file = std::env::temp_dir().join(format!("swarm-iceoryx2-{}.toml", std::process::id()));
+        if std::fs::write(&file, text).is_ok() {
+            use std::os::unix::ffi::OsStrExt;
+            if let Ok(f) = iceoryx2::prelude::FilePath::new(file.as_os_str().as_bytes()) {
+                let _ = Config::setup_global_config_from_file(&f);
+            }
+            let _ = std::fs::remove_file(&file);
+        }
+    });
+}
+
+/// The config files iceoryx2 would load, in its order: the project's, the user's, the system's.
+fn iceoryx2_config_files() -> Vec<std::path::PathBuf> {
+    use std::os::unix::ffi::OsStrExt;
+    let dir = |b: &[u8]| std::path::PathBuf::from(std::ffi::OsStr::from_bytes(b));
+    let file = std::path::Path::new("iceoryx2").join("iceoryx2.toml");
+    let user = iceoryx2_bb_posix::user::User::from_self()
+        .ok()
+        .and_then(|u| {
+            u.details()
+                .map(|d| dir(d.config_dir().as_bytes()).join(&file))
+        });
+    let system =
+        dir(iceoryx2_bb_posix::system_configuration::GLOBAL_CONFIG_PATH.as_bytes()).join(&file);
+    [
+        Some(dir(b"config").join("iceoryx2.toml")),
+        user,
+        Some(system),
+    ]
+    .into_iter()
+    .flatten()
+    .collect()
+}
+
+/// Whether our root path can be used: `/dev/shm` is a directory we may write to.
+fn shm_usable() -> bool {
+    std::fs::metadata("/dev/shm").is_ok_and(|m| m.is_dir() && !m.permissions().readonly())
 }
 
 /// Creates agent `robot`'s node. Unlike the other processes', it does not look for dead nodes
@@ -455,8 +514,16 @@ mod tests {
     fn iceoryx2_keeps_our_files_in_memory_unless_configured_otherwise() {
         let ours = config();
         let default_root = iceoryx2::config::Global::default();
-        if Config::global_config().global.root_path() == default_root.root_path() {
-            // No config file of iceoryx2's own sets a root path (as on a fresh machine).
+        if !iceoryx2_config_files().iter().any(|f| f.exists()) && shm_usable() {
+            // No config file of iceoryx2's own (as on a fresh machine): ours is the global one,
+            // which iceoryx2 cleans a dead node without its details with.
+            assert_eq!(ours.global.root_path().as_bytes(), ROOT_PATH);
+            assert_eq!(
+                Config::global_config().global.root_path().as_bytes(),
+                ROOT_PATH
+            );
+        } else if Config::global_config().global.root_path() == default_root.root_path() {
+            // A config file of iceoryx2's own that sets no root path.
             assert_eq!(ours.global.root_path().as_bytes(), ROOT_PATH);
         } else {
             assert_eq!(
