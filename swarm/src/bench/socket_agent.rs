@@ -5,7 +5,7 @@
 //! every other agent, then its command to the world.
 
 use super::wire::{self, Inbox, Tag};
-use robot_agent::adapter::{flag_window_steps, Frame};
+use robot_agent::adapter::{flag_window_steps, sends_flags_at, Frame};
 use robot_agent::agent::{Agent, Inputs};
 use robot_agent::config::AgentConfig;
 use robot_agent::inbox::FlagInbox;
@@ -52,7 +52,7 @@ pub fn run(scenario_path: &Path, me: usize, dir: &Path) -> Result<(), AgentError
 
 fn agent(s: &scenario::Scenario, me: usize, dir: &Path) -> Result<(), String> {
     let n = s.robots.len();
-    // Flags on the same turns as the run's agents send them.
+    // Flags on the same turns as the run's agents send them, the FL's every step.
     let run = Run::new("bench", n);
     let (turns, my_turn) = (run.flag_turns() as u64, run.flag_turn_of(me) as u64);
     let mut inbox = Inbox::bind(wire::path(dir, &format!("agent-{me}")))?;
@@ -117,7 +117,7 @@ fn agent(s: &scenario::Scenario, me: usize, dir: &Path) -> Result<(), String> {
                     }
                     bids.push(b);
                 }
-                if k % turns == my_turn {
+                if sends_flags_at(k, turns, my_turn, &o.flags) {
                     wire::encode(Tag::Flags, &o.flags, &mut out);
                     for p in &peers {
                         inbox.send(p, &out, LIMIT)?;
