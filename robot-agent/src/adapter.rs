@@ -168,9 +168,8 @@ pub fn run(args: &ChildArgs) -> Result<(), OpenError> {
         }
         // The flags of step k - 1 are on the services of its turn, and every 4 steps the FL's
         // on its own: look there only (a look goes through every publisher of a service). In
-        // lockstep all of them are in before
-        // step k begins; in realtime one sent late is taken at that service's next turn. An
-        // agent that skipped steps (realtime, the machine behind) looks at the turns of the
+        // lockstep all of them are in before step k begins; in realtime one sent late is taken
+        // at that service's next turn. An agent that skipped steps (realtime, the machine behind) looks at the turns of the
         // steps it skipped too: one that kept skipping the same turns would hear nothing from
         // their robots and take them for failed.
         let fl = agent.formation().current.leader().filter(|&fl| fl != me);
@@ -263,7 +262,7 @@ fn flag_services_due(
     let fl_service = fl
         .filter(|&fl| fl < run.agents)
         .map(|fl| run.flag_service_of(fl))
-        .filter(|_| due.clone().any(|t| t % FL_FLAG_STEPS == 0))
+        .filter(|_| due.clone().any(fl_sends_besides_its_turn))
         .filter(|f| !due.clone().any(|t| of_turn(t).contains(f)));
     due.flat_map(of_turn).chain(fl_service)
 }
@@ -272,8 +271,12 @@ fn flag_services_due(
 /// at its turn, and the FL every [`FL_FLAG_STEPS`] steps as well, since every follower steers
 /// by the FL's heading and speed (at 256 agents a turn comes every 0.64 s).
 pub fn sends_flags_at(k: u64, turns: u64, my_turn: u64, flags: &Flags) -> bool {
-    k % turns.max(1) == my_turn
-        || (flags.bits & FLAG_LEADER != 0 && k.is_multiple_of(FL_FLAG_STEPS))
+    k % turns.max(1) == my_turn || (flags.bits & FLAG_LEADER != 0 && fl_sends_besides_its_turn(k))
+}
+
+/// Whether the FL sends its flags at step `k` whatever its turn: every [`FL_FLAG_STEPS`].
+fn fl_sends_besides_its_turn(k: u64) -> bool {
+    k.is_multiple_of(FL_FLAG_STEPS)
 }
 
 /// The FL sends its flags every this many steps (0.08 s), besides its turn. At 256 agents in

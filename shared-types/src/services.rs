@@ -167,7 +167,8 @@ fn adopt_global_config() {
 fn iceoryx2_config_files() -> Vec<std::path::PathBuf> {
     use std::os::unix::ffi::OsStrExt;
     let dir = |b: &[u8]| std::path::PathBuf::from(std::ffi::OsStr::from_bytes(b));
-    let file = std::path::Path::new("iceoryx2").join("iceoryx2.toml");
+    // `iceoryx2/iceoryx2.toml`, below the user's and the system's config directories.
+    let file = dir(Config::default_user_config_file_path().as_bytes());
     let user = iceoryx2_bb_posix::user::User::from_self()
         .ok()
         .and_then(|u| {
@@ -177,7 +178,7 @@ fn iceoryx2_config_files() -> Vec<std::path::PathBuf> {
     let system =
         dir(iceoryx2_bb_posix::system_configuration::GLOBAL_CONFIG_PATH.as_bytes()).join(&file);
     [
-        Some(dir(b"config").join("iceoryx2.toml")),
+        Some(dir(Config::default_config_file_path().as_bytes())),
         user,
         Some(system),
     ]

@@ -52,7 +52,7 @@ pub fn run(scenario_path: &Path, me: usize, dir: &Path) -> Result<(), AgentError
 
 fn agent(s: &scenario::Scenario, me: usize, dir: &Path) -> Result<(), String> {
     let n = s.robots.len();
-    // Flags on the same turns as the run's agents send them, the FL's every step.
+    // Flags on the same turns as the run's agents send them, the FL's every 4 steps as well.
     let run = Run::new("bench", n);
     let (turns, my_turn) = (run.flag_turns() as u64, run.flag_turn_of(me) as u64);
     let mut inbox = Inbox::bind(wire::path(dir, &format!("agent-{me}")))?;
