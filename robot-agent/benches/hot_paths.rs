@@ -168,6 +168,26 @@ fn agent_step_256(c: &mut Criterion) {
             black_box(o.v_mps);
         })
     });
+    // In a run the other 255 agents step between two steps of this one and take the CPU's
+    // caches: before each step here, a walk through more memory than the L2 holds (8 MiB).
+    let mut other = vec![0u64; 1 << 20];
+    c.bench_function(
+        "agent step: follower, 256 robots in a lattice, caches cold",
+        |b| {
+            b.iter_batched_ref(
+                || {
+                    k += 1;
+                    flags.iter_mut().for_each(|f| f.step = k - 1);
+                    let heard = flags.clone();
+                    other.iter_mut().step_by(8).for_each(|x| *x += 1);
+                    (k, heard)
+                },
+                |(k, flags)| black_box(a.step(&inputs(*k, scan, markers, &[], flags)).v_mps),
+                criterion::BatchSize::PerIteration,
+            )
+        },
+    );
+    black_box(&other);
 }
 
 /// The realtime election of a 256-robot lattice, every agent's steps until all are assigned

@@ -92,9 +92,13 @@ pub struct Agent {
     /// Where the FP was when an LL was last in sight, carried along with the formation's
     /// motion while none is (world frame, m).
     last_fp: Option<DVec2>,
-    /// Each robot's last marker and its step; this step's markers with short gaps filled.
-    last_seen: Vec<Option<(Pose, u64)>>,
-    markers: Vec<Option<Pose>>,
+    /// Each robot's marker, a missing one held for a few steps; those of robots beyond this
+    /// step's frame kept for a later one ([`Agent::markers`] is this step's).
+    held: Vec<Option<Pose>>,
+    /// The step each robot's marker was last seen at.
+    seen_at: Vec<u64>,
+    /// Robots in this step's frame.
+    marker_count: usize,
     /// The newest step at which each robot's flags were heard, and the distance from its FP
     /// they gave, m.
     heard_at: Vec<u64>,
@@ -155,8 +159,9 @@ impl Agent {
             motion: None,
             escape: Escape::default(),
             last_fp: None,
-            last_seen: vec![],
-            markers: vec![],
+            held: vec![],
+            seen_at: vec![],
+            marker_count: 0,
             heard_at: vec![],
             heard_d_m: vec![],
             heard_lag_m: vec![],
@@ -233,7 +238,11 @@ impl Agent {
         if changes.iter().any(|c| matches!(c, Change::Morphed { .. })) {
             self.rejoin.restart_progress();
         }
-        let farthest = self.farthest_follower_m();
+        // Only the FL drives at the speed factor, and the rejoin looks at the followers only
+        // while under way: at 256 robots the look through every follower's flags was a
+        // tenth of each agent's step.
+        let needed = self.is_leader() || rebuilt.is_some() || self.rejoin.since_s.is_some();
+        let farthest = needed.then(|| self.farthest_follower_m()).flatten();
         self.speed_factor = self.rejoin.update(
             inp.t_s,
             rebuilt,
@@ -256,7 +265,7 @@ impl Agent {
             Some(own) => sightings(
                 me,
                 own,
-                &self.markers,
+                self.markers(),
                 &inp.scan,
                 self.cfg.r_scan_m,
                 self.cfg.radius_m,
@@ -451,28 +460,41 @@ impl Agent {
             .flatten()
             .copied()
             .collect();
-        join_fp(own.p(), &self.markers, &fps)
+        join_fp(own.p(), self.markers(), &fps)
     }
 
     /// The markers of this step, with a robot whose marker the camera missed for a step or two
     /// kept where it was last seen (a dropped frame is not a lost leader), and failed robots'
-    /// markers left out.
+    /// markers left out. Kept in place, in one pass: at 256 robots this step's copy of the
+    /// frame beside each robot's last marker was a tenth of an agent's step.
     fn remember_markers(&mut self, step: u64, markers: &[Option<Pose>]) {
-        self.last_seen
-            .resize(markers.len().max(self.last_seen.len()), None);
-        self.markers.clear();
-        for (j, m) in markers.iter().enumerate() {
-            if let Some(p) = m {
-                self.last_seen[j] = Some((*p, step));
-            }
-            let held =
-                self.last_seen[j].filter(|(_, k)| step.saturating_sub(*k) <= MARKER_HOLD_STEPS);
-            // A failed robot is no longer a formation member but a thing in the way: without
-            // its marker its scan return is an obstacle, which robots turn away from (they
-            // only slow down for robots, and would wait behind it for ever).
-            let failed = self.formation.failed.contains(&j);
-            self.markers.push(held.filter(|_| !failed).map(|(p, _)| p));
+        let n = markers.len();
+        if self.held.len() < n {
+            self.held.resize(n, None);
+            self.seen_at.resize(n, 0);
         }
+        self.marker_count = n;
+        for ((m, held), seen_at) in markers.iter().zip(&mut self.held).zip(&mut self.seen_at) {
+            match m {
+                Some(p) => (*held, *seen_at) = (Some(*p), step),
+                None if step.saturating_sub(*seen_at) > MARKER_HOLD_STEPS => *held = None,
+                None => {}
+            }
+        }
+        // A failed robot is no longer a formation member but a thing in the way: without
+        // its marker its scan return is an obstacle, which robots turn away from (they
+        // only slow down for robots, and would wait behind it for ever). Robots do not come
+        // back from failed, so their last markers are not needed again.
+        for &j in &self.formation.failed {
+            if let Some(h) = self.held.get_mut(j) {
+                *h = None;
+            }
+        }
+    }
+
+    /// This step's markers (see [`Agent::remember_markers`]).
+    fn markers(&self) -> &[Option<Pose>] {
+        &self.held[..self.marker_count]
     }
 
     fn update_own_pose(&mut self, marker: Option<Pose>) {
@@ -502,7 +524,16 @@ impl Agent {
         else {
             return;
         };
-        let from_fl = flags
+        // One flags a robot in robot order (the adapter's inbox): the FL's is found, not
+        // looked for through every robot's.
+        let of_fl = match one_a_robot(flags) {
+            true => match flags.binary_search_by_key(&fl, |f| f.robot as usize) {
+                Ok(i) => &flags[i..=i],
+                Err(_) => &[],
+            },
+            false => flags,
+        };
+        let from_fl = of_fl
             .iter()
             .filter(|f| f.robot as usize == fl && f.bits & FLAG_LEADER != 0);
         if let Some(f) = from_fl.max_by_key(|f| f.step) {
@@ -572,7 +603,7 @@ impl Agent {
                     // ideal place from the new FL as the camera shows it.
                     let Some(fl) = a
                         .leader()
-                        .and_then(|r| self.markers.get(r).copied().flatten())
+                        .and_then(|r| self.markers().get(r).copied().flatten())
                     else {
                         continue;
                     };
@@ -890,7 +921,7 @@ impl Agent {
         let rel = candidates
             .iter()
             .filter(|&&r| r != me)
-            .filter_map(|&r| self.markers.get(r).copied().flatten())
+            .filter_map(|&r| self.markers().get(r).copied().flatten())
             .map(|m| own.to_body(m.p() - own.p()))
             .min_by(|a, b| a.length().total_cmp(&b.length()))?;
         let d = rel.length();
@@ -974,13 +1005,18 @@ fn hear(flags: &[Flags], epoch: u32, fl: Option<usize>) -> Heard {
     // Each robot's newest: the adapter's inbox gives one a robot in robot order, read as it is
     // (at 256 robots a list of their own each step was an allocation and 256 copies);
     // anything else is sorted, not searched.
-    if flags.windows(2).all(|w| w[0].robot < w[1].robot) {
+    if one_a_robot(flags) {
         return hear_newest(flags, epoch, fl);
     }
     let mut newest = flags.to_vec();
     newest.sort_by_key(|f| (f.robot, core::cmp::Reverse(f.step)));
     newest.dedup_by_key(|f| f.robot);
     hear_newest(&newest, epoch, fl)
+}
+
+/// Whether `flags` are one a robot, in robot order.
+fn one_a_robot(flags: &[Flags]) -> bool {
+    flags.windows(2).all(|w| w[0].robot < w[1].robot)
 }
 
 /// [`hear`] over flags of one robot each, in one pass.

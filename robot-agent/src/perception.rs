@@ -214,22 +214,28 @@ pub fn objects(scan: &ScanView, seen: &[Sighting], radius_m: f64, range_m: f64) 
     let mut out = Vec::new();
     // Start at a beam with no return (or a jump) so that no run is split by the wrap-around.
     let start = (0..n).find(|&i| hit(i).is_none()).unwrap_or(0);
-    // Sized once for the longest run there can be: growing it was most of an agent's
-    // allocations a step.
-    let mut run: Vec<(usize, f64)> = Vec::with_capacity(n);
+    // Taken beam by beam, not from a list of the run's beams: that list, sized for the
+    // longest run, was most of an agent's allocations a step.
+    let mut run = Facets::default();
     let mut prev: Option<f64> = None;
     for k in 0..=n {
-        let i = if n == 0 { 0 } else { (start + k) % n };
+        // Not `(start + k) % n`: a division a beam was a tenth of this loop.
+        let i = if start + k < n {
+            start + k
+        } else {
+            start + k - n
+        };
         let r = if k < n { hit(i) } else { None };
         let continues = matches!((r, prev), (Some(a), Some(b)) if (a - b).abs() <= OBJECT_GAP_M);
-        if !continues && !run.is_empty() {
-            facets(&run, |(b, rb)| {
-                out.push(make_object(scan, b, rb, seen, radius_m))
-            });
-            run.clear();
+        if !continues {
+            if let Some((b, rb)) = run.end() {
+                out.push(make_object(scan, b, rb, seen, radius_m));
+            }
         }
         if let Some(r) = r {
-            run.push((i, r));
+            if let Some((b, rb)) = run.push((i, r)) {
+                out.push(make_object(scan, b, rb, seen, radius_m));
+            }
         }
         prev = r;
     }
@@ -240,27 +246,43 @@ pub fn objects(scan: &ScanView, seen: &[Sighting], radius_m: f64, range_m: f64) 
 /// A corner whose range stands out by this much from the walls on both sides splits them, m.
 const CORNER_PROMINENCE_M: f64 = 0.02;
 
-/// The nearest beam of each facet of a run, to `emit` in order: the run's ranges fall to a
-/// facet's nearest point and rise to the corner where the next facet begins. Hysteresis of
-/// [`CORNER_PROMINENCE_M`] keeps range noise from splitting a flat wall.
-fn facets(run: &[(usize, f64)], mut emit: impl FnMut((usize, f64))) {
-    let mut low = run[0];
-    let mut high: Option<(usize, f64)> = None; // the top since `low`, once clearly rising
-    for &p in &run[1..] {
-        match high {
-            None if p.1 < low.1 => low = p,
-            None if p.1 > low.1 + CORNER_PROMINENCE_M => high = Some(p),
+/// The nearest beam of each facet of a run, in order, as the run's beams come: the run's
+/// ranges fall to a facet's nearest point and rise to the corner where the next facet begins.
+/// Hysteresis of [`CORNER_PROMINENCE_M`] keeps range noise from splitting a flat wall.
+#[derive(Default)]
+struct Facets {
+    /// The nearest beam of the facet under way (none: no run under way).
+    low: Option<(usize, f64)>,
+    /// The top since `low`, once clearly rising.
+    high: Option<(usize, f64)>,
+}
+
+impl Facets {
+    /// The run's next beam and its range; a facet it ends.
+    fn push(&mut self, p: (usize, f64)) -> Option<(usize, f64)> {
+        let Some(low) = self.low else {
+            self.low = Some(p);
+            return None;
+        };
+        match self.high {
+            None if p.1 < low.1 => self.low = Some(p),
+            None if p.1 > low.1 + CORNER_PROMINENCE_M => self.high = Some(p),
             None => {}
-            Some(h) if p.1 > h.1 => high = Some(p),
+            Some(h) if p.1 > h.1 => self.high = Some(p),
             Some(h) if p.1 < h.1 - CORNER_PROMINENCE_M => {
-                emit(low);
-                low = p;
-                high = None;
+                (self.low, self.high) = (Some(p), None);
+                return Some(low);
             }
             Some(_) => {}
         }
+        None
     }
-    emit(low);
+
+    /// The run has ended: its last facet, if a run was under way.
+    fn end(&mut self) -> Option<(usize, f64)> {
+        self.high = None;
+        self.low.take()
+    }
 }
 
 fn make_object(

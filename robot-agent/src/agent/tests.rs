@@ -599,3 +599,35 @@ fn every_robot_is_heard_again_within_the_heartbeat() {
         25
     );
 }
+
+#[test]
+fn a_missing_marker_is_held_for_a_few_steps_and_a_failed_robots_never() {
+    let s = scenario();
+    let mut a = Agent::new(AgentConfig::from_scenario(&s, 1));
+    let p = |x: f64| Some(Pose::new(x, 0.0, 0.0));
+    a.remember_markers(10, &[p(1.0), p(2.0), p(3.0)]);
+    assert_eq!(a.markers(), &[p(1.0), p(2.0), p(3.0)]);
+    // Robot 0's marker missing from step 11 on: held at its step-10 pose until 10 + 5.
+    for k in 11..=15 {
+        a.remember_markers(k, &[None, p(2.0 + k as f64), p(3.0)]);
+        assert_eq!(a.markers()[0], p(1.0), "step {k}");
+        assert_eq!(a.markers()[1], p(2.0 + k as f64), "step {k}");
+    }
+    a.remember_markers(16, &[None, p(2.0), p(3.0)]);
+    assert_eq!(a.markers()[0], None, "beyond the hold");
+    // Seen again: back at once.
+    a.remember_markers(17, &[p(0.5), p(2.0), p(3.0)]);
+    assert_eq!(a.markers()[0], p(0.5));
+    // A frame of fewer robots is this step's (two), and robot 2's marker is kept for a
+    // later one within the hold.
+    a.remember_markers(18, &[p(0.5), p(2.0)]);
+    assert_eq!(a.markers(), &[p(0.5), p(2.0)]);
+    a.remember_markers(19, &[p(0.5), p(2.0), None]);
+    assert_eq!(a.markers()[2], p(3.0));
+    // A failed robot is left out, seen or not.
+    a.formation.failed.push(2);
+    a.remember_markers(20, &[p(0.5), p(2.0), p(3.0)]);
+    assert_eq!(a.markers(), &[p(0.5), p(2.0), None]);
+    a.remember_markers(21, &[p(0.5), p(2.0), None]);
+    assert_eq!(a.markers(), &[p(0.5), p(2.0), None]);
+}
