@@ -94,7 +94,10 @@ pub fn run(args: &ChildArgs) -> Result<(), OpenError> {
     let mut agent = Agent::new(AgentConfig::from_scenario(&scenario, me));
     let mut last_bids_look: Option<u64> = None;
     let mut markers: VecDeque<Frame> = VecDeque::with_capacity(MARKER_HISTORY);
-    let mut scan: Option<Box<Scan>> = None;
+    // The newest scan not yet stepped on, copied out of its sample into one buffer for the
+    // run (a box a step was most of an agent's allocations).
+    let mut scan: Box<Scan> = Box::default();
+    let mut have_scan = false;
     let mut bids: Vec<Bids> = Vec::new();
     let mut last_step: Option<u64> = None;
     let mut inbox = FlagInbox::new(run.agents, flag_window_steps(turns));
@@ -104,7 +107,7 @@ pub fn run(args: &ChildArgs) -> Result<(), OpenError> {
         if termination_requested() {
             return Ok(());
         }
-        if last_step.is_none() && scan.is_none() {
+        if last_step.is_none() && !have_scan {
             cmd_pub.send_copy(hello).port()?;
             cmd_event.notify().port()?;
         }
@@ -130,10 +133,14 @@ pub fn run(args: &ChildArgs) -> Result<(), OpenError> {
                 return Ok(());
             }
             if last_step.is_none_or(|l| s.step > l) {
-                scan = Some(Box::new(*s));
+                *scan = *s;
+                have_scan = true;
             }
         }
-        let Some(s) = scan.as_deref() else { continue };
+        if !have_scan {
+            continue;
+        }
+        let s: &Scan = &scan;
         let k = s.step;
         // Only at a step where the agent may close the open round (its turn) are the answers
         // of use, and a look costs a look at every agent's connection.
@@ -235,7 +242,7 @@ pub fn run(args: &ChildArgs) -> Result<(), OpenError> {
             let _ = cmd_event.notify();
         }
         last_step = Some(k);
-        scan = None;
+        have_scan = false;
     }
 }
 
