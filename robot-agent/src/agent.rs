@@ -908,12 +908,13 @@ impl Agent {
     fn towards_nearest(&self, own: Pose, to_lls: bool) -> Option<DVec2> {
         let me = self.cfg.robot;
         let a = &self.formation.current;
-        let lls: Vec<usize> = a
-            .open_fps()
-            .into_iter()
-            .flat_map(|fp| a.lls_of(fp).into_iter().map(|(r, _)| r))
-            .collect();
+        let lls: Vec<usize>;
         let candidates = if to_lls {
+            lls = a
+                .open_fps()
+                .into_iter()
+                .flat_map(|fp| a.lls_of(fp).into_iter().map(|(r, _)| r))
+                .collect();
             &lls
         } else {
             &self.formation.members
