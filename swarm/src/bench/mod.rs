@@ -235,7 +235,7 @@ pub fn table(doc: &Value) -> String {
             r["agents"].as_u64().unwrap_or(0),
             r["steps"].as_u64().unwrap_or(0),
             format!(
-                "{missed} ({:.1}%) ({})",
+                "{missed} ({:.2}%) ({})",
                 100.0 * missed / commands.max(1.0),
                 r["missed_step_deadlines_after_assignment"]
                     .as_u64()
@@ -277,5 +277,26 @@ mod tests {
         assert_eq!(Percentiles::of(&mut []), Percentiles::default());
         let mut one = [7];
         assert_eq!(Percentiles::of(&mut one).p999, 7);
+    }
+
+    #[test]
+    fn the_realtime_row_gives_the_missed_share_to_a_hundredth_of_a_percent() {
+        // 54 of 256 x 1,500 commands: 0.014%, which one decimal showed as 0.0%.
+        let doc = serde_json::json!({"realtime": [{
+            "agents": 256, "steps": 1500, "missed_step_deadlines": 54,
+            "missed_step_deadlines_after_assignment": 4, "late_world_steps": 22,
+            "behind_wall_clock_s": 0.18, "first_assignment_s": 3.84, "collisions": 0,
+            "broken": false,
+        }]});
+        let t = table(&doc);
+        let row = t
+            .lines()
+            .find(|l| l.contains("256 agents"))
+            .expect("a 256-agent row");
+        assert!(row.contains("54 (0.01%) (4)"), "{row}");
+        assert!(
+            row.contains("22 (0.18 s)") && row.contains("3.84 s"),
+            "{row}"
+        );
     }
 }
