@@ -107,7 +107,8 @@ pub struct Agent {
     /// How far this robot's FP lies ahead of it, m (see `Flags::lag_m`).
     lag_m: f64,
     rejoin: Rejoin,
-    /// The fraction of the formation's speed the FL drives at in this step.
+    /// The fraction of the formation's speed the FL drives at in this step. A follower does
+    /// not drive by it, and outside a rejoin takes it without looking at the others' lags.
     speed_factor: f64,
     /// A robot added to the running formation, until it is a member.
     joining: bool,
