@@ -176,9 +176,9 @@ pub fn run(args: &ChildArgs) -> Result<(), OpenError> {
         // The flags of step k - 1 are on the services of its turn, and every 4 steps the FL's
         // on its own: look there only (a look goes through every publisher of a service). In
         // lockstep all of them are in before step k begins; in realtime one sent late is taken
-        // at that service's next turn. An agent that skipped steps (realtime, the machine behind) looks at the turns of the
-        // steps it skipped too: one that kept skipping the same turns would hear nothing from
-        // their robots and take them for failed.
+        // at that service's next turn. An agent that skipped steps (realtime, the machine
+        // behind) looks at the turns of the steps it skipped too: one that kept skipping the
+        // same turns would hear nothing from their robots and take them for failed.
         let fl = agent.formation().current.leader().filter(|&fl| fl != me);
         for f in flag_services_due(&run, flag_steps_due(last_step, k, turns), fl) {
             while let Ok(Some(flag)) = flags_subs[f].receive() {

@@ -197,9 +197,12 @@ impl Agent {
             Some(_) => 0,
             None => self.steps_without_fp + 1,
         };
-        self.hear_leader(inp.flags);
+        // Told once for both looks: the adapter's inbox gives one flags a robot, in order.
+        let ordered = one_a_robot(inp.flags);
+        self.hear_leader(inp.flags, ordered);
         let heard = hear(
             inp.flags,
+            ordered,
             self.formation.epoch,
             self.formation.current.leader(),
         );
@@ -516,7 +519,9 @@ impl Agent {
         };
     }
 
-    fn hear_leader(&mut self, flags: &[Flags]) {
+    /// The FL's heading and speed from its newest flags; `ordered`: the flags are one a robot,
+    /// in robot order ([`one_a_robot`]).
+    fn hear_leader(&mut self, flags: &[Flags], ordered: bool) {
         let Some(fl) = self
             .formation
             .current
@@ -527,7 +532,7 @@ impl Agent {
         };
         // One flags a robot in robot order (the adapter's inbox): the FL's is found, not
         // looked for through every robot's.
-        let of_fl = match one_a_robot(flags) {
+        let of_fl = match ordered {
             true => match flags.binary_search_by_key(&fl, |f| f.robot as usize) {
                 Ok(i) => &flags[i..=i],
                 Err(_) => &[],
@@ -1002,12 +1007,13 @@ fn path_clear(scan: &ScanView, b: f64, radius_m: f64) -> bool {
 }
 
 /// What the newest flags of every robot say: obstacles, rebuild requests of this epoch, and
-/// whether the FL `fl` holds the formation.
-fn hear(flags: &[Flags], epoch: u32, fl: Option<usize>) -> Heard {
+/// whether the FL `fl` holds the formation. `ordered`: the flags are one a robot, in robot
+/// order ([`one_a_robot`]).
+fn hear(flags: &[Flags], ordered: bool, epoch: u32, fl: Option<usize>) -> Heard {
     // Each robot's newest: the adapter's inbox gives one a robot in robot order, read as it is
     // (at 256 robots a list of their own each step was an allocation and 256 copies);
     // anything else is sorted, not searched.
-    if one_a_robot(flags) {
+    if ordered {
         return hear_newest(flags, epoch, fl);
     }
     let mut newest = flags.to_vec();

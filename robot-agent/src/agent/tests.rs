@@ -281,11 +281,11 @@ fn the_formation_is_held_only_by_the_current_fl_saying_so() {
         ..Flags::default()
     };
     let both = FLAG_LEADER | FLAG_HOLDING;
-    assert!(hear(&[flag(0, 0), flag(2, both)], 0, Some(2)).held);
+    assert!(hear(&[flag(0, 0), flag(2, both)], true, 0, Some(2)).held);
     // A failed FL's last flag, or a follower's bit without FLAG_LEADER, holds nothing.
-    assert!(!hear(&[flag(0, both), flag(2, FLAG_LEADER)], 0, Some(2)).held);
-    assert!(!hear(&[flag(2, FLAG_HOLDING)], 0, Some(2)).held);
-    assert!(!hear(&[flag(2, both)], 0, None).held);
+    assert!(!hear(&[flag(0, both), flag(2, FLAG_LEADER)], true, 0, Some(2)).held);
+    assert!(!hear(&[flag(2, FLAG_HOLDING)], true, 0, Some(2)).held);
+    assert!(!hear(&[flag(2, both)], true, 0, None).held);
 }
 
 proptest! {
